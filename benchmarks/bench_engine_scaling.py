@@ -7,7 +7,7 @@ Three ways to the same numbers, timed in one process on one machine:
 - **wave engine** (``track.receptance(f, x0, [x0])``, railtune's default): reflection
   sweeps near the force, the periodic far part of each side composed by Redheffer star
   powers, O(log N) per frequency line;
-- **O(N) sweep** (``railtune.engine.wave_receptance`` without ``cell``): the same wave
+- **O(N) sweep** (``railtune.engine.wave.wave_receptance`` without ``cell``): the same wave
   recursion over every spring;
 - **dense eq (35)** (``method="dense"``): the paper's (2N-1)^2 solve per line, O(N^3).
 
@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 import railtune
-from railtune.engine import wave_receptance
+from railtune.engine.wave import wave_receptance
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
 from common import best_time as _best

@@ -7,7 +7,7 @@ Three parts, all in one process on one machine:
   five bays of the point, the rest the limit of star powers of the bay), which has no N; the
   truncated wave engine (``sleepers = N``, star powers beyond the response points) and the
   straightforward truncated engine, the plain O(N) sweep over every spring
-  (``railtune.engine.wave_receptance`` without ``cell``), at N = 200, 800, 2000.
+  (``railtune.engine.wave.wave_receptance`` without ``cell``), at N = 200, 800, 2000.
 - **Ripple** (bare track, ``problems/paper-d595-bare-infinite.toml``): the point receptance
   1-2 kHz and around the pinned-pinned resonance for N = 200, 800, 2000 against the infinite
   track, with the size the least-decaying Bloch wave predicts for the end reflections
@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 
 import railtune
-from railtune import scattering
-from railtune.analysis import pinned_pinned_frequency
-from railtune.bloch import bay_scattering, bloch_waves
-from railtune.engine import wave_receptance
+from railtune.analysis.bloch import bloch_waves
+from railtune.analysis.compute import pinned_pinned_frequency
+from railtune.engine import scattering
+from railtune.engine.wave import wave_receptance
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
 from common import best_time as _best
@@ -69,7 +69,7 @@ def sweep(track: railtune.Track, f: np.ndarray) -> np.ndarray:
 
 def squarings(track: railtune.Track, f: np.ndarray) -> int:
     """Return the star-power squarings the infinite model needs on ``f`` (2^k bays)."""
-    return scattering.limit_squarings(bay_scattering(track, f))
+    return scattering.limit_squarings(track.bay_scattering(f))
 
 
 def timing(count: int = 951, repeat: int = 5, sleepers=SLEEPERS) -> dict:
@@ -332,7 +332,7 @@ def report(t: dict, r: dict, b: dict, grid_rows: list) -> str:
             "![ripple](infinite_ripple.png)", ""]
 
     out += ["## Bloch decay and the EN 15461 decay rate", "",
-            "Decay of both Bloch waves of the bay (`railtune.bloch.bloch_waves`) and the EN "
+            "Decay of both Bloch waves of the bay (`bloch_waves`) and the EN "
             "15461 decay rate of the infinite track from its transfer receptances "
             "(`railtune.decay_rate`, the 1500 log lines of `problems/paper-d595-decay-rate.toml`,"
             " force at mid-bay). The EN 15461 value weights the near field, where the second "

@@ -1,6 +1,6 @@
 """Objectives compared: what each objective kind's optimum buys and what it costs.
 
-Every chosen tuning problem is solved (``railtune.solve``, IPOPT from the convex
+Every chosen tuning problem is solved (``railtune.tuning.solve``, IPOPT from the convex
 relaxation) under each objective kind, ``peak``, ``band-average``, ``band-level`` and
 ``decay-rate``, on the problem's own band, track(s), grid, variables and constraints.
 Every tuned design, the paper's damper and the bare track are then evaluated under
@@ -10,7 +10,7 @@ every metric (worst case over the problem's scenarios), plus
   at the PPR frequency itself (``railtune.ppr_frequency``, 1 Hz resolution), dB;
 - the insertion gain against the bare track per one-third-octave band,
   ``10 log10(E_bare / E_tuned)`` with ``E`` the band energy (mean |alpha|^2 over the
-  grid's lines inside both the band and the objective band, ``railtune.bands``), dB.
+  grid's lines inside both the band and the objective band, ``railtune.analysis.bands``), dB.
 
 Problems that differ only in the objective kind of their file (same track, grid, band,
 variables and constraints) are one study: their optima coincide.
@@ -37,9 +37,9 @@ from pathlib import Path
 import numpy as np
 
 import railtune
-from railtune.bands import band_energy, third_octave_bands
-from railtune.errors import RailtuneError
-from railtune.objectives import KINDS, UNITS, Objective, band_lines
+from railtune.analysis.bands import band_energy, third_octave_bands
+from railtune.core.errors import RailtuneError
+from railtune.tuning.objectives import KINDS, UNITS, Objective, band_lines
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
 from common import coarsen, machine, output_dir, resolve
@@ -60,7 +60,7 @@ def default_names() -> list[str]:
     for path in sorted(SUITE.glob("*.toml")):
         spec = railtune.load_problem(path).tuning
         scenarios = spec.scenarios
-        if len(scenarios) == 1 and math.isclose(scenarios[0].problem.track.spacing, 0.595):
+        if len(scenarios) == 1 and math.isclose(scenarios[0].case.track.spacing, 0.595):
             names.append(path.stem)
     return names + [n for n in EXTRA if n not in names]
 
@@ -80,8 +80,8 @@ def with_objective(problem, kind: str, start: str | None = None, starts: int = 6
 def fingerprint(problem) -> tuple:
     """Return what the optima depend on apart from the objective kind."""
     spec = problem.tuning
-    scenarios = tuple((repr(s.problem.track), s.problem.frequency.tobytes(),
-                       s.problem.force_x, tuple(s.problem.response_x)) for s in spec.scenarios)
+    scenarios = tuple((repr(s.case.track), s.case.frequency.tobytes(),
+                       s.case.force_x, tuple(s.case.response_x)) for s in spec.scenarios)
     return (repr(spec.variables), repr(spec.constraints), spec.aggregate,
             tuple(spec.objective.band), scenarios)
 
@@ -121,7 +121,7 @@ class Design:
 
 
 def _alpha(scenario, damper, frequency: np.ndarray) -> np.ndarray:
-    problem = scenario.problem
+    problem = scenario.case
     track = dataclasses.replace(problem.track, damper=damper)
     return track.receptance(frequency, problem.force_x, np.array(problem.response_x))
 
@@ -132,7 +132,7 @@ def band_energies(spec, scenario, damper) -> dict[float, float]:
     Mean |alpha|^2 over the grid lines inside the band and the objective band, averaged
     over the response points; keyed by nominal band centre, Hz.
     """
-    f_all = scenario.problem.frequency
+    f_all = scenario.case.frequency
     band = spec.objective.band
     idx = band_lines(f_all, band)
     f, alpha = f_all[idx], _alpha(scenario, damper, f_all[idx])
@@ -165,7 +165,7 @@ def evaluate(spec, design: Design, context: dict) -> None:
     try:
         below = []
         for scenario in spec.scenarios:
-            p = scenario.problem
+            p = scenario.case
             tdr = railtune.decay_rate(dataclasses.replace(p.track, damper=design.damper),
                                       frequency=p.frequency, force_x=p.force_x)
             has = ~np.isnan(tdr.iso3095_limit)
@@ -182,7 +182,7 @@ def context_for(spec) -> dict:
     """Return the bare track's PPR frequency, PPR receptance and band energies per scenario."""
     ppr_hz, bare_ppr, bare_energy, caveats = [], [], [], []
     for scenario in spec.scenarios:
-        track = scenario.problem.track
+        track = scenario.case.track
         f = railtune.ppr_frequency(track)
         ppr_hz.append(f)
         bare_ppr.append(abs(_alpha(scenario, None, np.array([f]))[0, 0]))
@@ -312,7 +312,7 @@ def plot_receptances(study: dict, path: Path) -> None:
                              layout="constrained", squeeze=False)
     for ax, scenario, f_ppr in zip(axes[:, 0], scenarios, study["context"]["ppr_hz"],
                                    strict=True):
-        grid = scenario.problem.frequency
+        grid = scenario.case.frequency
         f = np.arange(math.ceil(grid.min()), math.floor(grid.max()) + 1.0, 1.0)
         for design, style in _styles(study["designs"]):
             alpha = _alpha(scenario, design.damper, f)[:, 0]
@@ -344,7 +344,7 @@ def plot_decay_rates(study: dict, path: Path) -> bool:
     results = []
     try:
         for scenario in scenarios:
-            p = scenario.problem
+            p = scenario.case
             results.append([(d, style, railtune.decay_rate(
                 dataclasses.replace(p.track, damper=d.damper), frequency=p.frequency,
                 force_x=p.force_x)) for d, style in _styles(study["designs"])])
@@ -483,7 +483,7 @@ def study_section(study: dict, names: list[str], plots: dict) -> list[str]:
     spec, problem = study["spec"], study["problem"]
     designs = study["designs"]
     lo, hi = spec.objective.band
-    scen = ", ".join(f"{s.name} ({s.problem.track.spacing * 1e3:.0f} mm, PPR {f:.0f} Hz)"
+    scen = ", ".join(f"{s.name} ({s.case.track.spacing * 1e3:.0f} mm, PPR {f:.0f} Hz)"
                      for s, f in zip(spec.scenarios, study["context"]["ppr_hz"], strict=True))
     title = names[0] if len(names) == 1 else " = ".join(names)
     out = ["", f"## {title}", ""]
@@ -498,7 +498,7 @@ def study_section(study: dict, names: list[str], plots: dict) -> list[str]:
         if spec.constraints.natural_frequency_low else None,
         f"natural frequency high in {spec.constraints.natural_frequency_high} Hz"
         if spec.constraints.natural_frequency_high else None) if c]
-    f = spec.scenarios[0].problem.frequency
+    f = spec.scenarios[0].case.frequency
     out += [f"Free: {', '.join(spec.names)}; constraints: {'; '.join(constraints) or 'none'}; "
             f"scenarios: {scen}"
             f"{f' ({spec.aggregate} case reported)' if len(spec.scenarios) > 1 else ''}; "

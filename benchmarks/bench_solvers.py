@@ -4,7 +4,7 @@ For each chosen tuning problem (default: all ten of ``problems/tuning``, the eig
 2-variable ones and the two 4-variable ones, ``tune-loss-factors`` and
 ``tune-mass-budget``):
 
-- **IPOPT from the relaxation** (``railtune.solve``, the default);
+- **IPOPT from the relaxation** (``railtune.tuning.solve``, the default);
 - **IPOPT from the midpoint** of the bounds (``start = "given"`` with every ``initial``
   removed);
 - **IPOPT multistart** (``start = "multistart"``, ``starts = 6``: the relaxation, the
@@ -22,7 +22,7 @@ For each chosen tuning problem (default: all ten of ``problems/tuning``, the eig
 
 Every method's result is evaluated by the same numpy evaluator (``spec.merit``); the gap
 is relative to the best feasible result of this run (for band levels, in band energy:
-``10^(gap_dB/10) - 1``).  Wall time: IPOPT, the whole ``railtune.solve`` call
+``10^(gap_dB/10) - 1``).  Wall time: IPOPT, the whole ``railtune.tuning.solve`` call
 (relaxation, NLP build, IPOPT and the result's receptances and metrics); scipy methods,
 the optimiser call.  Evaluations: IPOPT, iterations (summed over the multistart's
 starts); scipy, calls of the numpy merit (finite-difference calls included).
@@ -201,7 +201,7 @@ def report(results: list[tuple], seconds: float, quick: bool) -> str:
            "Every result is evaluated by the same numpy evaluator (`spec.merit`); gap = "
            "objective reached relative to the best feasible result of this run (band levels: "
            "in band energy, 10^(ΔdB/10) − 1; decay rate: the rate, maximised). IPOPT wall "
-           "time is the whole `railtune.solve` call; its evaluations are IPOPT iterations "
+           "time is the whole `railtune.tuning.solve` call; its evaluations are IPOPT iterations "
            "(summed over the multistart's starts). DE and SLSQP evaluations are calls of "
            "the numpy merit (SLSQP: finite-difference calls included, plus one call to "
            "scale the merit). See the script's docstring for each method's settings.", "",

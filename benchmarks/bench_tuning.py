@@ -27,8 +27,8 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 import railtune
-from railtune.nlp import TuningNlp
-from railtune.solve import solve
+from railtune.tuning.nlp import TuningNlp
+from railtune.tuning.solve import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
 from common import with_start

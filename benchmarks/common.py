@@ -68,9 +68,10 @@ def coarsen(problem, step: int):
     if step <= 1:
         return problem
     spec = problem.tuning
-    scenarios = tuple(dataclasses.replace(s, problem=dataclasses.replace(
-        s.problem, frequency=s.problem.frequency[::step])) for s in spec.scenarios)
-    return dataclasses.replace(problem, frequency=problem.frequency[::step],
+    scenarios = tuple(dataclasses.replace(s, case=dataclasses.replace(
+        s.case, frequency=s.case.frequency[::step])) for s in spec.scenarios)
+    case = dataclasses.replace(problem.case, frequency=problem.frequency[::step])
+    return dataclasses.replace(problem, case=case,
                                tuning=dataclasses.replace(spec, scenarios=scenarios))
 
 

@@ -18,26 +18,29 @@ Components for use in code: Rail, Support, TwoMassDamper, OneMassDamper, Track.
 
 __version__ = "0.1.0"
 
-from railtune.analysis import decay_rate, pinned_pinned_frequency, ppr_frequency, receptance
-from railtune.dampers import (
+from railtune.analysis.compute import decay_rate, pinned_pinned_frequency, ppr_frequency, receptance
+from railtune.analysis.results import DecayRateResult, ReceptanceResult
+from railtune.core.errors import ProblemFileError, RailtuneError, TrackTooShortError
+from railtune.model.case import Case
+from railtune.model.dampers import (
     Mounting,
     OneMassDamper,
     TwoMassDamper,
     paper_eq37_natural_frequencies,
     paper_eq39_stiffnesses,
 )
-from railtune.errors import ProblemFileError, RailtuneError, TrackTooShortError
-from railtune.presets import RAIL_PRESETS
-from railtune.problem import Problem, build_problem, load_problem
-from railtune.rail import BeamTheory, Rail
-from railtune.results import DecayRateResult, ReceptanceResult
-from railtune.solve import SolveResult, Status, solve
-from railtune.support import Support
-from railtune.track import Track
+from railtune.model.presets import RAIL_PRESETS
+from railtune.model.rail import BeamTheory, Rail
+from railtune.model.support import Support
+from railtune.model.track import Track
+from railtune.problemfile.builder import build_problem, load_problem
+from railtune.tuning.problem import Problem
+from railtune.tuning.solve import SolveResult, Status, solve
 
 __all__ = [
     "RAIL_PRESETS",
     "BeamTheory",
+    "Case",
     "DecayRateResult",
     "Mounting",
     "OneMassDamper",

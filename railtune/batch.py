@@ -26,9 +26,9 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from railtune.errors import RailtuneError
-from railtune.objectives import KINDS, Objective
-from railtune.results import write_text_atomic
+from railtune.core.errors import RailtuneError
+from railtune.core.files import write_text_atomic
+from railtune.tuning.objectives import KINDS, Objective
 
 __all__ = ["SUMMARY_COLUMNS", "BatchReport", "Run", "plan_runs", "run_batch", "run_one"]
 
@@ -114,8 +114,8 @@ def run_one(run: Run) -> dict:
     """
     import warnings
 
-    from railtune.problem import load_problem
-    from railtune.solve import solve
+    from railtune.problemfile.builder import load_problem
+    from railtune.tuning.solve import solve
 
     start = time.perf_counter()
     record: dict = {"problem": Path(run.path).stem, "status": "error"}

@@ -1,6 +1,6 @@
 """The ``railtune`` command line.
 
-Bad input never shows a traceback: any :class:`~railtune.errors.RailtuneError`
+Bad input never shows a traceback: any :class:`~railtune.core.errors.RailtuneError`
 (including problem-file errors, which name the file, section and key) is printed
 on one line to standard error and the exit status is 2.  Outputs are written
 only after everything has been computed, each atomically.
@@ -15,9 +15,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from railtune import __version__
-from railtune.analysis import decay_rate, ppr_frequency, receptance
-from railtune.errors import RailtuneError
-from railtune.problem import load_problem
+from railtune.analysis.compute import decay_rate, ppr_frequency, receptance
+from railtune.core.errors import RailtuneError
+from railtune.problemfile.builder import load_problem
 
 __all__ = ["main"]
 
@@ -162,9 +162,9 @@ def _bloch(args: argparse.Namespace) -> str:
     import csv
     import io
 
-    from railtune.bloch import bloch_waves
-    from railtune.plotting import plot_bloch
-    from railtune.results import write_text_atomic
+    from railtune.analysis.bloch import bloch_waves
+    from railtune.analysis.plotting import plot_bloch
+    from railtune.core.files import write_text_atomic
 
     problem = load_problem(args.problem)
     waves = bloch_waves(problem.track, problem.frequency)
@@ -199,8 +199,8 @@ def _bloch(args: argparse.Namespace) -> str:
 
 
 def _solve(args: argparse.Namespace) -> str:
-    from railtune.plotting import plot_tuning
-    from railtune.solve import solve
+    from railtune.analysis.plotting import plot_tuning
+    from railtune.tuning.solve import solve
 
     problem = load_problem(args.problem)
     if problem.tuning is None:
@@ -241,7 +241,7 @@ def _solve(args: argparse.Namespace) -> str:
 
 
 def _receptance(args: argparse.Namespace) -> str:
-    from railtune.plotting import plot_receptance
+    from railtune.analysis.plotting import plot_receptance
 
     problem = load_problem(args.problem)
     result = receptance(problem, method=args.method)
@@ -275,7 +275,7 @@ def _receptance(args: argparse.Namespace) -> str:
 
 
 def _decay_rate(args: argparse.Namespace) -> str:
-    from railtune.plotting import plot_decay_rate
+    from railtune.analysis.plotting import plot_decay_rate
 
     problem = load_problem(args.problem)
     result = decay_rate(problem)

@@ -1,7 +1,7 @@
 """An independent finite-element model of the truncated track, for cross-checks.
 
 This module shares no formula with railtune: it reads only the raw parameters
-of railtune's :class:`~railtune.track.Track` (masses, moduli, stiffnesses, loss
+of railtune's :class:`~railtune.model.track.Track` (masses, moduli, stiffnesses, loss
 factors, positions) and builds its own model of the same structure.
 
 The model
@@ -435,14 +435,14 @@ class FETrack:
         element: str = "hierarchical",
         degree: int = 3,
     ) -> FETrack:
-        """Build the FE model of a railtune :class:`~railtune.track.Track`.
+        """Build the FE model of a railtune :class:`~railtune.model.track.Track`.
 
         Only raw parameters are read from ``track``: railtune's dynamic
         stiffness formulas for supports and dampers are not used.
 
         Parameters
         ----------
-        track : railtune.track.Track
+        track : railtune.model.track.Track
             The track.
         elements_per_bay : int
             Elements per sleeper bay (use an even number so the mid-bay damper
@@ -453,8 +453,8 @@ class FETrack:
         element, degree
             The Timoshenko element, see :func:`beam_element`.
         """
-        from railtune.dampers import Mounting, OneMassDamper, TwoMassDamper
-        from railtune.rail import BeamTheory
+        from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+        from railtune.model.rail import BeamTheory
 
         rail = track.rail
         beam = RailBeam(

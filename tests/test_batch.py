@@ -71,7 +71,7 @@ def test_objectives_option_and_resume(batch_dir, tmp_path):
 
 
 def test_an_exception_in_one_run_is_isolated(batch_dir, tmp_path, monkeypatch):
-    module = importlib.import_module("railtune.solve")  # railtune.solve is also the function
+    module = importlib.import_module("railtune.tuning.solve")
     original = module.solve
 
     def flaky(problem, objective=None):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune.bands import band_energy, third_octave_bands
-from railtune.decay import (
+from railtune.analysis.bands import band_energy, third_octave_bands
+from railtune.analysis.decay import (
     EN15461_POSITIONS,
     ISO3095_VERTICAL_LIMIT,
     decay_rate,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune.engine import wave_receptance
+from railtune.engine.wave import wave_receptance
 
 
 @pytest.mark.parametrize("name", ["paper-d595-damped", "paper-d595-bare", "uic60-d600-one-mass"])

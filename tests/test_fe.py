@@ -37,10 +37,10 @@ from fe_model import (
 from paper_values import PAPER_DAMPER as PAPER_DAMPER_VALUES
 from paper_values import PAPER_RAIL, PAPER_SUPPORT, SPACING
 
-from railtune.dampers import Mounting, OneMassDamper, TwoMassDamper
-from railtune.rail import Rail
-from railtune.support import Support
-from railtune.track import Track
+from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+from railtune.model.rail import Rail
+from railtune.model.support import Support
+from railtune.model.track import Track
 
 ACCEPT = 5e-3  # the brief's tolerance, |fe - rt| / |rt|
 TIGHT = 1e-4  # what the FE model actually supports at 8 elements per bay

@@ -30,7 +30,7 @@ import numpy as np
 import pytest
 from paper_values import PAPER_RAIL, UIC60_RAIL
 
-from railtune.rail import BeamTheory, Rail
+from railtune.model.rail import BeamTheory, Rail
 
 DISTANCES = np.array([0.0, 0.05, 0.2975, 0.595, 1.5, 4.0])
 RTOL = 1e-9

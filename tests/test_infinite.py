@@ -38,11 +38,11 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune.analysis import pinned_pinned_frequency
-from railtune.bloch import bloch_waves
+from railtune.analysis.bloch import bloch_waves
+from railtune.analysis.compute import pinned_pinned_frequency
 from railtune.cli import main as cli_main
-from railtune.dampers import Mounting, OneMassDamper
-from railtune.errors import TrackTooShortError
+from railtune.core.errors import TrackTooShortError
+from railtune.model.dampers import Mounting, OneMassDamper
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -352,7 +352,7 @@ def test_receptance_along_the_rail_is_exactly_two_bloch_waves(infinite):
 def spring_jump_transfer(track: railtune.Track, frequency: np.ndarray) -> np.ndarray:
     """Return the 4x4 wave transfer matrix of one bay from the spring jump conditions.
 
-    Independent of :mod:`railtune.bloch` and :mod:`railtune.scattering`: in the
+    Independent of :mod:`railtune.analysis.bloch` and :mod:`railtune.engine.scattering`: in the
     free rail's wave basis (right-going u, left-going v; ``W = sum(u + v)``) a
     spring of stiffness kappa exerts ``F = -kappa W`` and radiates ``a F`` both
     ways, so ``u+ = u- + a F``, ``v+ = v- - a F``; free rail of length L maps

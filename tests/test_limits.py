@@ -27,10 +27,10 @@ import numpy as np
 import pytest
 from paper_values import PAPER_DAMPER, PAPER_RAIL, PAPER_SUPPORT, SPACING, UIC60_RAIL
 
-from railtune.dampers import Mounting, OneMassDamper, TwoMassDamper
-from railtune.rail import Rail
-from railtune.support import Support
-from railtune.track import Track
+from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+from railtune.model.rail import Rail
+from railtune.model.support import Support
+from railtune.model.track import Track
 
 DIGITS = 40
 

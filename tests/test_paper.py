@@ -8,7 +8,7 @@ from paper_values import PAPER_DAMPER
 from scipy.signal import argrelmax
 
 import railtune
-from railtune.dampers import (
+from railtune.model.dampers import (
     Mounting,
     TwoMassDamper,
     paper_eq37_natural_frequencies,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune.problem import build_problem
+from railtune.problemfile.builder import build_problem
 
 
 def _paper(problems_dir, name="paper-d595-damped"):

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import railtune
-from railtune.problem import build_problem
+from railtune.problemfile.builder import build_problem
 
 BASE = tomllib.loads(
     (Path(__file__).resolve().parent.parent / "problems" / "paper-d595-damped.toml").read_text()

@@ -8,10 +8,10 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from railtune.dampers import Mounting, OneMassDamper, TwoMassDamper
-from railtune.objectives import KINDS
-from railtune.problem import build_problem
-from railtune.relaxation import (
+from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+from railtune.problemfile.builder import build_problem
+from railtune.tuning.objectives import KINDS
+from railtune.tuning.relaxation.relax import (
     RelaxationResult,
     _GridDamper,
     _linearise,
@@ -87,7 +87,7 @@ def test_relaxation_is_feasible_passive_and_convex(results, name):
     assert isinstance(result, RelaxationResult)
     assert spec.feasible(result.damper), spec.constraints.violations(result.damper)
     assert passive(result.damper)
-    assert type(result.damper) is type(spec.scenarios[0].problem.track.damper)
+    assert type(result.damper) is type(spec.scenarios[0].case.track.damper)
     assert result.is_dcp
     assert result.solver == "CLARABEL"
     assert result.iterations >= 1
@@ -99,7 +99,7 @@ def test_relaxation_is_feasible_passive_and_convex(results, name):
     assert np.all(result.weights >= 0)
     assert np.all(np.diff(result.grid_hz) > 0)
     # fixed parameters stay fixed
-    base = spec.scenarios[0].problem.track.damper
+    base = spec.scenarios[0].case.track.damper
     for key, value in base.values().items():
         if key not in spec.names:
             assert getattr(result.damper, key) == value
@@ -149,7 +149,7 @@ def test_decay_rate_rises(results):
 
 def test_spec_is_untouched_and_result_frozen():
     spec = example(kind="band-average")
-    problem = spec.scenarios[0].problem
+    problem = spec.scenarios[0].case
     before = (spec.variables, spec.constraints, problem.track, problem.frequency.copy())
     result = relax(spec)
     assert (spec.variables, spec.constraints, problem.track) == before[:3]

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune import symbolic
-from railtune.dampers import Mounting
+from railtune.derivatives import symbolic
+from railtune.model.dampers import Mounting
 
 
 def _complex(function, p):

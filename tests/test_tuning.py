@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune.nlp import TuningNlp
-from railtune.objectives import KINDS
-from railtune.problem import build_problem
-from railtune.solve import Status, solve
+from railtune.problemfile.builder import build_problem
+from railtune.tuning.nlp import TuningNlp
+from railtune.tuning.objectives import KINDS
+from railtune.tuning.solve import Status, solve
 
 
 def small(problems_dir, name, sleepers=40, count=60, start="given", **edits):
@@ -80,7 +80,7 @@ def test_scenarios_worst_and_mean(problems_dir):
     problem = small(problems_dir, "tune-robust-spacing")
     spec = problem.tuning
     assert [s.name for s in spec.scenarios] == ["d595", "d544"]
-    assert spec.scenarios[1].problem.track.spacing == 0.544
+    assert spec.scenarios[1].case.track.spacing == 0.544
     result = solve(problem)
     assert result.success
     per = [spec.scenario_value(s, result.damper) for s in spec.scenarios]
@@ -165,7 +165,7 @@ def test_bad_tuning_input(problems_dir, edits, words):
 
 def test_weighted_sum_of_objectives(problems_dir):
     """Python API: a weighted sum composes objective kinds; NLP and numpy agree."""
-    from railtune.objectives import Objective, WeightedSum
+    from railtune.tuning.objectives import Objective, WeightedSum
 
     problem = small(problems_dir, "tune-d595-band-level", sleepers=140, count=60)
     ws = WeightedSum(((1.0, Objective("band-level", (100.0, 2000.0))),

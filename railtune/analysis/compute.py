@@ -1,0 +1,165 @@
+"""One entry point per job: receptance and decay rate of a problem or a track."""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from scipy.optimize import brentq
+
+from railtune.analysis.decay import decay_rate as _track_decay_rate
+from railtune.analysis.results import DecayRateResult, ReceptanceResult
+from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.model.case import Case
+from railtune.model.rail import Rail
+from railtune.model.track import Track
+
+__all__ = ["HasCase", "decay_rate", "pinned_pinned_frequency", "ppr_frequency", "receptance"]
+
+
+@runtime_checkable
+class HasCase(Protocol):
+    """What the entry points need of a loaded problem: its case, name and file."""
+
+    case: Case
+    name: str
+    source: str
+
+
+def _case(source) -> Case | None:
+    if isinstance(source, Case):
+        return source
+    if isinstance(source, HasCase):
+        return source.case
+    return None
+
+
+def _label(source) -> str:
+    return source.name if isinstance(source, HasCase) else "track"
+
+
+def _grid(source, frequency):
+    if frequency is None:
+        if _case(source) is not None:
+            return _case(source).frequency
+        raise RailtuneError("frequency (Hz) is required when computing from a Track")
+    frequency = np.asarray(frequency, dtype=float).reshape(-1)
+    if frequency.size == 0 or not np.all(np.isfinite(frequency)) or np.any(frequency <= 0):
+        raise RailtuneError("frequencies must be finite and > 0 Hz")
+    return frequency
+
+
+def receptance(
+    source: Case | HasCase | Track,
+    *,
+    frequency: np.ndarray | None = None,
+    force_x: float | None = None,
+    response_x: float | np.ndarray | None = None,
+    method: str = "wave",
+) -> ReceptanceResult:
+    """Return the receptance of a problem or a track (paper eq 36).
+
+    Parameters
+    ----------
+    source : Case, Problem or Track
+        A load case or a loaded problem (its grid, force and response points are
+        the defaults), or a track built in code.
+    frequency : array_like, optional
+        Frequencies, Hz; required for a Track.
+    force_x : float, optional
+        Force position, m; default the problem's, or the track's centre mid-bay.
+    response_x : float or array_like, optional
+        Response positions, m; default the problem's, or the force point.
+    method : {"wave", "dense"}
+        The O(N) wave engine or the paper's dense solve of eq (35).
+
+    Returns
+    -------
+    ReceptanceResult
+        ``.values`` of shape (n_frequency, n_response), m/N.
+    """
+    case = _case(source)
+    track = case.track if case is not None else source
+    frequency = _grid(source, frequency)
+    if force_x is None:
+        force_x = case.force_x if case is not None else track.centre_mid_bay
+    if response_x is None:
+        response_x = case.response_x if case is not None else force_x
+    response = np.atleast_1d(np.asarray(response_x, dtype=float))
+    values = track.receptance(frequency, force_x, response, method=method)
+    label = _label(source)
+    return ReceptanceResult(frequency=frequency, x=response, force_x=float(force_x),
+                            values=values, label=label)
+
+
+def decay_rate(
+    source: Case | HasCase | Track,
+    *,
+    frequency: np.ndarray | None = None,
+    force_x: float | None = None,
+) -> DecayRateResult:
+    """Return the EN 15461 track decay rate per one-third-octave band.
+
+    Parameters
+    ----------
+    source : Case, Problem or Track
+        A load case or a loaded problem (its grid and force point), or a track
+        built in code.
+    frequency : array_like, optional
+        Frequency lines, Hz; required for a Track.  Bands whose nominal
+        frequency lies in the grid's range and that hold at least one line are
+        reported.
+    force_x : float, optional
+        Force position, m; default the problem's, or the centre mid-bay.
+
+    Raises
+    ------
+    ProblemFileError
+        For a problem whose track is too short for the 29 EN 15461 positions
+        (the message names the file and ``[support] sleepers``).
+    """
+    case = _case(source)
+    if case is not None:
+        x0 = force_x
+        if x0 is None:  # a keyword position moves with N, which the error message uses
+            x0 = case.force_at or case.force_x
+        try:
+            return _track_decay_rate(case.track, _grid(source, frequency), x0,
+                                     label=_label(source))
+        except RailtuneError as exc:
+            if not isinstance(source, HasCase):
+                raise
+            raise ProblemFileError(
+                f"{source.source}: [support] sleepers = {case.track.sleepers}: {exc}"
+            ) from None
+    return _track_decay_rate(source, _grid(source, frequency), force_x, label="track")
+
+
+def pinned_pinned_frequency(rail: Rail, spacing: float) -> float:
+    """Return the pinned-pinned frequency of a rail span ``spacing`` long, Hz.
+
+    The frequency at which the propagating bending wavenumber equals
+    pi / spacing (half a wavelength per bay), i.e. a simply supported span of
+    the rail beam (Timoshenko or Euler-Bernoulli as the rail is set).
+    """
+    def mismatch(f: float) -> float:
+        k = rail.free_waves(np.array([f])).k[0]
+        return float(np.max(k.real)) * spacing - np.pi  # the propagating wave's wavenumber
+
+    hi = 10.0
+    while mismatch(hi) < 0:
+        hi *= 2
+    return float(brentq(mismatch, hi / 2 if hi > 10 else 1.0, hi, xtol=1e-6))
+
+
+def ppr_frequency(track: Track, resolution: float = 1.0) -> float:
+    """Return the pinned-pinned resonance of the bare track, Hz.
+
+    The peak of the bare track's centre mid-bay point receptance on a grid of
+    ``resolution`` Hz within +-25 % of :func:`pinned_pinned_frequency`.
+    """
+    f_pp = pinned_pinned_frequency(track.rail, track.spacing)
+    grid = np.arange(np.floor(0.75 * f_pp), np.ceil(1.25 * f_pp) + resolution, resolution)
+    bare = track.bare()
+    mag = np.abs(bare.receptance(grid, bare.centre_mid_bay, bare.centre_mid_bay)[:, 0])
+    return float(grid[np.argmax(mag)])

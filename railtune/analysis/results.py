@@ -1,0 +1,135 @@
+"""Result objects of the receptance and decay-rate computations."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from railtune.core.files import write_text_atomic
+
+__all__ = ["DecayRateResult", "ReceptanceResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class ReceptanceResult:
+    """Receptance of a track at a set of response points.
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (n_frequency,)
+        Frequencies, Hz.
+    x : ndarray, shape (n_response,)
+        Response positions, m.
+    force_x : float
+        Force position, m.
+    values : ndarray of complex, shape (n_frequency, n_response)
+        Receptance alpha(x, x0, f), m/N: displacement per unit force, both
+        positive downwards, time convention e^{i omega t}.
+    label : str
+        What was computed (problem name, "bare track", ...), for legends.
+    """
+
+    frequency: np.ndarray
+    x: np.ndarray
+    force_x: float
+    values: np.ndarray
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("frequency", "x", "values"):
+            arr = np.array(getattr(self, name))
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def magnitude_db(self) -> np.ndarray:
+        """Return ``20 log10 |alpha|``, dB re 1 m/N, shape (n_frequency, n_response)."""
+        return 20 * np.log10(np.abs(self.values))
+
+    def mobility(self) -> np.ndarray:
+        """Return the mobility ``i omega alpha``, m/(N s)."""
+        return 2j * np.pi * self.frequency[:, None] * self.values
+
+    def accelerance(self) -> np.ndarray:
+        """Return the accelerance ``-omega^2 alpha``, m/(N s^2)."""
+        return -((2 * np.pi * self.frequency[:, None]) ** 2) * self.values
+
+    def to_csv(self, path: str | os.PathLike | None = None) -> str:
+        """Return (and write to ``path`` if given) the table as CSV.
+
+        Columns ``frequency_hz,x_m,receptance_re,receptance_im,magnitude_db``,
+        one row per frequency and response point (dB re 1 m/N).
+        """
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["frequency_hz", "x_m", "receptance_re", "receptance_im", "magnitude_db"])
+        db = self.magnitude_db()
+        for i, f in enumerate(self.frequency):
+            for j, x in enumerate(self.x):
+                v = self.values[i, j]
+                writer.writerow([f"{f:.10g}", f"{x:.10g}", f"{v.real:.10e}", f"{v.imag:.10e}",
+                                 f"{db[i, j]:.6f}"])
+        text = buf.getvalue()
+        if path is not None:
+            write_text_atomic(path, text)
+        return text
+
+
+@dataclass(frozen=True, eq=False)
+class DecayRateResult:
+    """Track decay rate per one-third-octave band (EN 15461).
+
+    Attributes
+    ----------
+    band : ndarray, shape (n_band,)
+        Nominal mid-band frequencies, Hz.
+    centre : ndarray, shape (n_band,)
+        Exact mid-band frequencies 1000 * 2**(k/3), Hz.
+    decay_rate : ndarray, shape (n_band,)
+        Decay rate, dB/m.
+    iso3095_limit : ndarray, shape (n_band,)
+        EN ISO 3095 vertical lower limit, dB/m (NaN where none; see
+        :data:`railtune.analysis.decay.ISO3095_VERTICAL_LIMIT` for provenance).
+    lines : ndarray of int, shape (n_band,)
+        Number of frequency lines inside each band.
+    distances : ndarray, shape (29,)
+        Response distances from the force, m.
+    force_x : float
+        Force position, m.
+    label : str
+        What was computed, for legends.
+    """
+
+    band: np.ndarray
+    centre: np.ndarray
+    decay_rate: np.ndarray
+    iso3095_limit: np.ndarray
+    lines: np.ndarray
+    distances: np.ndarray
+    force_x: float
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("band", "centre", "decay_rate", "iso3095_limit", "lines", "distances"):
+            arr = np.array(getattr(self, name))
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def to_csv(self, path: str | os.PathLike | None = None) -> str:
+        """Return (and write to ``path`` if given) the table as CSV.
+
+        Columns ``band_hz,decay_rate_db_per_m,iso3095_vertical_limit_db_per_m``;
+        the limit is empty where EN ISO 3095 gives none.
+        """
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["band_hz", "decay_rate_db_per_m", "iso3095_vertical_limit_db_per_m"])
+        for band, dr, lim in zip(self.band, self.decay_rate, self.iso3095_limit, strict=True):
+            writer.writerow([f"{band:g}", f"{dr:.6f}", "" if np.isnan(lim) else f"{lim:.2f}"])
+        text = buf.getvalue()
+        if path is not None:
+            write_text_atomic(path, text)
+        return text

@@ -1,0 +1,1 @@
+"""Foundations every layer uses: errors, range checks, complex and dual arithmetic, files."""

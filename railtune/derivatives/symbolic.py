@@ -1,0 +1,237 @@
+"""CasADi twin of the track model: k_t, k_d and the receptance as expressions.
+
+The expressions are built by the very functions the numpy engine uses
+(:func:`railtune.model.support.support_stiffness`, the dampers'
+``stiffness_expression`` and :func:`railtune.engine.wave.wave_receptance`), fed with
+:class:`~railtune.core.complexmath.SymComplex` operands instead of numpy arrays, so
+the numeric and symbolic models cannot drift apart.
+
+What is symbolic: any of the support parameters (``pad_stiffness``,
+``pad_loss_factor``, ``sleeper_mass``, ``ballast_stiffness``,
+``ballast_loss_factor``) and the damper parameters (``m1``, ``m2``, ``k1``,
+``k2``, ``eta1``, ``eta2`` as the model has them).  What is precomputed
+numerically: everything that depends only on the rail and the geometry, i.e.
+the free rail's wavenumbers and amplitudes and the wave propagators between
+springs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import fields
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from railtune.core.complexmath import SymComplex
+from railtune.core.errors import RailtuneError
+from railtune.engine import scattering
+from railtune.engine.wave import wave_receptance
+from railtune.model.support import Support, support_stiffness
+from railtune.model.track import Track
+
+__all__ = [
+    "SUPPORT_PARAMETERS",
+    "damper_stiffness_function",
+    "receptance_function",
+    "support_stiffness_function",
+]
+
+SUPPORT_PARAMETERS = tuple(f.name for f in fields(Support))
+
+
+def _omega(frequency: np.ndarray) -> SymComplex:
+    omega = 2 * np.pi * np.asarray(frequency, dtype=float).reshape(-1, 1)
+    return SymComplex(ca.DM(omega), ca.DM.zeros(omega.shape[0], 1))
+
+
+def _symbols(free: Sequence[str], allowed: Sequence[str], kind=ca.SX) -> tuple[Any, dict]:
+    unknown = [name for name in free if name not in allowed]
+    if unknown:
+        raise RailtuneError(
+            f"cannot make {unknown} symbolic: allowed names are {list(allowed)}"
+        )
+    p = kind.sym("p", len(free))
+    return p, {name: p[i] for i, name in enumerate(free)}
+
+
+def _support_expression(support: Support, omega: SymComplex, sym: dict) -> SymComplex:
+    v = {f: sym.get(f, getattr(support, f)) for f in SUPPORT_PARAMETERS}
+    pad = SymComplex(v["pad_stiffness"], v["pad_stiffness"] * v["pad_loss_factor"])
+    ballast = SymComplex(
+        v["ballast_stiffness"], v["ballast_stiffness"] * v["ballast_loss_factor"]
+    )
+    return support_stiffness(omega, pad, v["sleeper_mass"], ballast)
+
+
+def _damper_expression(damper, omega: SymComplex, sym: dict) -> SymComplex:
+    return SymComplex(0.0) + damper.stiffness_expression(omega, sym)
+
+
+def _function(name: str, p: Any, value: SymComplex) -> ca.Function:
+    kind = type(p)
+    re = value.re if isinstance(value.re, kind) else kind(value.re)
+    im = value.im if isinstance(value.im, kind) else kind(value.im)
+    return ca.Function(name, [p], [re, im], ["p"], ["re", "im"])
+
+
+def support_stiffness_function(
+    support: Support, frequency: np.ndarray, free: Sequence[str]
+) -> ca.Function:
+    """Return a CasADi function ``p -> (Re k_t, Im k_t)`` (N/m) at ``frequency``.
+
+    Parameters
+    ----------
+    support : Support
+        Values of the parameters that are not free.
+    frequency : array_like
+        Frequencies, Hz, shape (n,).
+    free : sequence of str
+        Support parameter names that make up ``p``, in order.
+    """
+    p, sym = _symbols(free, SUPPORT_PARAMETERS)
+    return _function("k_t", p, _support_expression(support, _omega(frequency), sym))
+
+
+def damper_stiffness_function(damper, frequency: np.ndarray, free: Sequence[str]) -> ca.Function:
+    """Return a CasADi function ``p -> (Re k_d, Im k_d)`` (N/m) at ``frequency``."""
+    p, sym = _symbols(free, damper.parameter_names)
+    return _function("k_d", p, _damper_expression(damper, _omega(frequency), sym))
+
+
+def receptance_function(
+    track: Track,
+    frequency: np.ndarray,
+    force_x: float,
+    response_x: Sequence[float],
+    free: Sequence[str],
+) -> ca.Function:
+    """Return a CasADi function ``p -> (Re alpha, Im alpha)`` of the track.
+
+    Parameters
+    ----------
+    track : Track
+        The track; the values of non-free parameters are taken from it.
+    frequency : array_like
+        Frequencies, Hz, shape (n_frequency,).
+    force_x : float
+        Force position, m.
+    response_x : sequence of float
+        Response positions, m (n_response).
+    free : sequence of str
+        Names of the symbolic parameters (support and damper names), in order.
+
+    Returns
+    -------
+    casadi.Function
+        Outputs ``re`` and ``im`` of shape (n_frequency, n_response), m/N, the
+        same receptance as :meth:`Track.receptance` (paper eq 36).
+    """
+    frequency = np.asarray(frequency, dtype=float).reshape(-1)
+    allowed = SUPPORT_PARAMETERS + (track.damper.parameter_names if track.damper else ())
+    p, sym = _symbols(free, allowed, ca.MX)
+    fmap, data = mapped_receptance(track, frequency, force_x, response_x)
+    out = fmap(stiffness_rows(track, frequency, sym), ca.DM(data))
+    n = np.atleast_1d(response_x).size
+    return _function("alpha", p, SymComplex(out[:n, :].T, out[n:, :].T))
+
+
+class _WaveInputs:
+    """Free-rail amplitudes and propagators as CasADi inputs of a per-frequency function.
+
+    Passed to :func:`railtune.engine.wave.wave_receptance` in place of numeric
+    :class:`~railtune.engine.freewaves.FreeWaves`: every distinct gap length it asks for gets
+    a pair of symbolic propagators, so one small function serves all frequencies
+    and is evaluated with ``map`` on numeric data.
+    """
+
+    def __init__(self) -> None:
+        self.a1 = SymComplex(ca.SX.sym("a1_re"), ca.SX.sym("a1_im"))
+        self.a2 = SymComplex(ca.SX.sym("a2_re"), ca.SX.sym("a2_im"))
+        self.lengths: dict[float, tuple] = {}
+
+    def propagators(self, length: float) -> tuple:
+        key = round(length, 12)
+        if key == 0.0:
+            return (1.0, 1.0, 1.0, 1.0, 1.0)
+        if key not in self.lengths:
+            i = len(self.lengths)
+            p1 = SymComplex(ca.SX.sym(f"p1_re_{i}"), ca.SX.sym(f"p1_im_{i}"))
+            p2 = SymComplex(ca.SX.sym(f"p2_re_{i}"), ca.SX.sym(f"p2_im_{i}"))
+            self.lengths[key] = (p1 * p1, p1 * p2, p2 * p2, p1, p2)
+        return self.lengths[key]
+
+    def symbols(self) -> ca.SX:
+        parts = [self.a1.re, self.a1.im, self.a2.re, self.a2.im]
+        for *_, p1, p2 in self.lengths.values():
+            parts += [p1.re, p1.im, p2.re, p2.im]
+        return ca.vertcat(*parts)
+
+    def data(self, waves) -> np.ndarray:
+        cols = [waves.a[:, 0].real, waves.a[:, 0].imag, waves.a[:, 1].real, waves.a[:, 1].imag]
+        for length in self.lengths:
+            p = waves.propagator(length)
+            cols += [p[:, 0].real, p[:, 0].imag, p[:, 1].real, p[:, 1].imag]
+        return np.array(cols)
+
+
+def _infinite_squarings(track: Track, frequency: np.ndarray) -> int:
+    """Squarings for the symbolic infinite tail: the bare bay's need plus three.
+
+    The bare track decays least (dampers add damping), so its stack of
+    2**k bays sets k; three more squarings (8x the bays) are the margin.  The
+    numeric engine, which stops on convergence, checks every result.
+    """
+    bare = track.bare().bay_scattering(frequency)
+    return min(scattering.limit_squarings(bare) + 3, 60)
+
+
+def stiffness_rows(track: Track, frequency: np.ndarray, values: dict[str, Any]) -> Any:
+    """Return the (4, n_frequency) stiffness input of :func:`mapped_receptance`.
+
+    Rows Re k_t, Im k_t, Re k_d, Im k_d (N/m, eqs 25 and 22), with the
+    support and damper parameters named in ``values`` (CasADi symbols or
+    expressions) replacing the track's; numeric where nothing is free.
+    """
+    omega = SymComplex(ca.DM(2 * np.pi * np.asarray(frequency).reshape(1, -1)), 0.0)
+    kt = SymComplex(0.0) + _support_expression(track.support, omega, values)
+    zeros = ca.DM.zeros(1, omega.re.numel())
+    kd = (_damper_expression(track.damper, omega, values) if track.damper is not None
+          else SymComplex(zeros, zeros))
+    return ca.vertcat(kt.re, kt.im, kd.re, kd.im)
+
+
+def mapped_receptance(track: Track, frequency: np.ndarray, force_x: float,
+                      response_x: Sequence[float]) -> tuple[ca.Function, np.ndarray]:
+    """Return a per-frequency receptance function mapped over ``frequency`` and its data.
+
+    The function ``F(stiffness, data)`` takes ``stiffness`` (4, n_frequency) =
+    rows Re k_t, Im k_t, Re k_d, Im k_d (N/m; k_d rows ignored for a bare track)
+    and the numeric ``data`` returned here (free-rail amplitudes and propagators,
+    precomputed from the rail and geometry), and returns (2 n_response,
+    n_frequency): the real parts of alpha at the response points, then the
+    imaginary parts, m/N.  The per-frequency expression is the wave engine's own
+    code (O(log N) star powers), so it is exact and small (a few thousand
+    operations), and CasADi differentiates it.
+    """
+    frequency = np.asarray(frequency, dtype=float).reshape(-1)
+    response = np.array([track.check_position(float(x), "response position")
+                         for x in np.atleast_1d(response_x)])
+    inputs = _WaveInputs()
+    kt = SymComplex(ca.SX.sym("kt_re"), ca.SX.sym("kt_im"))
+    kd = SymComplex(ca.SX.sym("kd_re"), ca.SX.sym("kd_im"))
+    force_x = track.check_position(float(force_x), "force position")
+    points = np.append(response, force_x)
+    x, kind, _ = track.springs(frequency[:1], (points.min(), points.max()))
+    stiffness = [kt, kd] if track.damper is not None else [kt]
+    cell = track.cell
+    if track.infinite:
+        cell = (*cell[:3], _infinite_squarings(track, frequency))
+    cols = wave_receptance(inputs, x, kind, stiffness, force_x, response, cell)
+    cols = [SymComplex(0.0) + c for c in cols]
+    out = ca.vertcat(*[ca.SX(c.re) for c in cols], *[ca.SX(c.im) for c in cols])
+    one = ca.Function("alpha_f", [ca.vertcat(kt.re, kt.im, kd.re, kd.im), inputs.symbols()],
+                      [out], ["stiffness", "data"], ["alpha"])
+    data = inputs.data(track.rail.free_waves(frequency))
+    return one.map(frequency.size), data

@@ -1,0 +1,1 @@
+"""The physical model: rail, support, dampers, the track and the load case."""

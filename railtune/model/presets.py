@@ -1,0 +1,41 @@
+"""Rail section presets.
+
+Section values (mass per length, area, second moment of area about the
+horizontal axis) are the profile data of EN 13674-1:2011 (Vignole railway rails
+46 kg/m and above, profiles 49E1, 54E1, 60E1, formerly UIC 49, UIC 54, UIC 60) as
+commonly tabulated by rail manufacturers.  Material constants are those of the
+paper (E = 210 GPa, G = 80.8 GPa) and the shear coefficient kappa = 0.4 usual for
+vertical bending of rails (Thompson, Railway Noise and Vibration, 2009, sec. 3.2).
+Check them against your own copy of the standard; any key in a problem file's
+``[rail]`` section overrides the preset.
+
+The paper itself gives only m = 49.3 kg/m, E, G and kappa for its UIC 49 rail;
+its problem files take I = 1816 cm^4 from the 49E1 profile and A = m / 7850 kg/m^3
+= 62.80 cm^2 so that the density is that of steel.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+__all__ = ["RAIL_PRESETS"]
+
+_STEEL = {"youngs_modulus": 210e9, "shear_modulus": 80.8e9, "shear_coefficient": 0.4}
+
+RAIL_PRESETS = MappingProxyType(
+    {
+        "UIC49": MappingProxyType(
+            {**_STEEL, "mass_per_length": 49.39, "area": 62.92e-4,
+             "second_moment_of_area": 1816.0e-8}
+        ),
+        "UIC54": MappingProxyType(
+            {**_STEEL, "mass_per_length": 54.77, "area": 69.77e-4,
+             "second_moment_of_area": 2337.9e-8}
+        ),
+        "UIC60": MappingProxyType(
+            {**_STEEL, "mass_per_length": 60.21, "area": 76.70e-4,
+             "second_moment_of_area": 3038.3e-8}
+        ),
+    }
+)
+"""Rail presets by name: keyword arguments of :class:`railtune.model.rail.Rail`."""

@@ -1,0 +1,207 @@
+"""Building a :class:`~railtune.tuning.problem.Problem` from a problem file (TOML).
+
+A problem file names the rail, the support, an optional damper, the excitation
+and the frequency grid, and for a tuning problem the objective, constraints,
+solver options and scenarios (see the README for the format).  Loading validates
+every key against :mod:`railtune.problemfile.schema`; anything wrong raises
+:class:`~railtune.core.errors.ProblemFileError` whose one-line message names the
+file, the section and key, the value, and what is allowed.  Unknown keys are
+errors, so a typo never becomes a default.  :func:`build_problem` works on the
+parsed TOML dictionary, so scenario overrides can be merged in and rebuilt.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.model.case import Case
+from railtune.model.dampers import OneMassDamper, TwoMassDamper
+from railtune.model.presets import RAIL_PRESETS
+from railtune.model.rail import Rail
+from railtune.model.support import Support
+from railtune.model.track import Track
+from railtune.problemfile.reader import Reader, closest, quote_key
+from railtune.problemfile.schema import _ONE_MASS_KEYS, SECTIONS, TOP_LEVEL_KEYS, Key
+from railtune.problemfile.tuning import tuning_spec
+from railtune.tuning.problem import Problem
+from railtune.tuning.spec import DesignVariable
+
+__all__ = ["build_problem", "load_problem"]
+
+
+
+def _resolve_position(reader: Reader, where: str, value: str | float, track: Track,
+                      force_x: float | None = None) -> float:
+    if value == "mid-bay":
+        return track.centre_mid_bay
+    if value == "sleeper":
+        return track.centre_sleeper
+    if value == "force":
+        return force_x
+    if track.infinite:
+        try:
+            return track.check_position(float(value), "position")
+        except RailtuneError as exc:
+            raise reader.fail(where, value, str(exc).split(": ", 1)[-1]) from None
+    if not -1e-9 * track.spacing <= value <= track.length * (1 + 1e-12):
+        raise reader.fail(
+            where, value,
+            f"is off the modelled rail: positions must lie between the first and last "
+            f"sleeper, 0 to {track.length:g} m (x in m, first sleeper at x = 0)",
+        )
+    return float(min(max(value, 0.0), track.length))
+
+
+def _rail(reader: Reader, data: Mapping) -> Rail:
+    raw = data.get("rail")
+    preset = None
+    if isinstance(raw, dict) and "preset" in raw:
+        preset = reader.value("rail", SECTIONS["rail"].key("preset"), raw["preset"])
+    values = reader.table(data, SECTIONS["rail"], supplied=RAIL_PRESETS.get(preset))
+    values.pop("preset")
+    return Rail(**values)
+
+
+def _damper(reader: Reader, data: Mapping) -> tuple[Any, tuple[DesignVariable, ...]]:
+    """Return the damper (free parameters at initial value or midpoint) and its variables."""
+    if "damper" not in data:
+        return None, ()
+    section = SECTIONS["damper"]
+    raw = data["damper"]
+    model = raw.get("model") if isinstance(raw, dict) else None
+    keys = section.keys
+    if model == "one-mass":
+        keys = tuple(k for k in section.keys if k.name in _ONE_MASS_KEYS)
+    values = reader.table(data, section, keys)
+    values.pop("model")
+    variables = tuple(v for v in values.values() if isinstance(v, DesignVariable))
+    for v in variables:
+        values[v.name] = v.initial if v.initial is not None else v.midpoint
+    cls = OneMassDamper if model == "one-mass" else TwoMassDamper
+    return cls(**values), variables
+
+
+def build_problem(data: Mapping, source: str = "<memory>",
+                  tuning_sections: tuple[str, ...] | None = ("objective", "constraints",
+                                                               "solver", "scenarios")
+                  ) -> Problem:
+    """Return the validated :class:`Problem` described by parsed TOML ``data``.
+
+    Parameters
+    ----------
+    data : Mapping
+        The problem file's tables, as :func:`tomllib.load` returns them.
+    source : str
+        Where ``data`` came from, for error messages.
+    tuning_sections : tuple of str or None
+        The tuning sections to read (:mod:`railtune.problemfile.tuning`); None builds
+        only the track problem (used for scenario variants).
+
+    Raises
+    ------
+    ProblemFileError
+        On any invalid, missing or unknown key.
+    """
+    reader = Reader(source)
+    if not isinstance(data, Mapping):
+        raise ProblemFileError(f"{source}: the problem must be a TOML document of tables")
+    extra_sections = tuple(tuning_sections or ())
+    for name in data:
+        if name not in SECTIONS and name not in TOP_LEVEL_KEYS and name not in extra_sections:
+            allowed = ", ".join([*TOP_LEVEL_KEYS, *(f"[{s}]" for s in SECTIONS),
+                                 *(f"[{s}]" for s in extra_sections)])
+            hint = closest(name, [*TOP_LEVEL_KEYS, *SECTIONS, *extra_sections])
+            extra = f"; did you mean {hint!r}?" if hint else ""
+            raise reader.fail(quote_key(name), data[name],
+                              f"unknown key; allowed are {allowed}{extra}")
+    if "name" not in data:
+        raise ProblemFileError(f"{source}: name is missing: give the problem a name = \"...\"")
+    name = reader.value("", Key("name", "string"), data["name"])
+    description = ""
+    if "description" in data:
+        description = reader.value("", Key("description", "string"), data["description"])
+    for section in SECTIONS.values():
+        if section.required and section.name not in data:
+            raise ProblemFileError(f"{source}: section [{section.name}] is missing")
+
+    try:
+        rail = _rail(reader, data)
+        sup = reader.table(data, SECTIONS["support"])
+        spacing, sleepers = sup.pop("spacing"), sup.pop("sleepers")
+        damper, variables = _damper(reader, data)
+        track = Track(rail=rail, support=Support(**sup), spacing=spacing, sleepers=sleepers,
+                      damper=damper)
+    except RailtuneError as exc:  # component checks repeat ours; keep the file in the message
+        if isinstance(exc, ProblemFileError):
+            raise
+        raise ProblemFileError(f"{source}: {exc}") from None
+
+    exc_table = reader.table(data, SECTIONS["excitation"])
+    force_x = _resolve_position(reader, "[excitation] force_at", exc_table["force_at"], track)
+    response = exc_table["response_at"]
+    if isinstance(response, list):
+        response_x = tuple(
+            _resolve_position(reader, f"[excitation] response_at[{i}]", v, track, force_x)
+            for i, v in enumerate(response)
+        )
+    else:
+        response_x = (_resolve_position(reader, "[excitation] response_at", response, track,
+                                        force_x),)
+
+    freq = reader.table(data, SECTIONS["frequencies"])
+    if not freq["min"] < freq["max"]:
+        raise reader.fail(
+            "[frequencies] min", freq["min"],
+            f"must be below max = {freq['max']!r} Hz",
+        )
+    if freq["scale"] == "log":
+        frequency = np.geomspace(freq["min"], freq["max"], freq["count"])
+    else:
+        frequency = np.linspace(freq["min"], freq["max"], freq["count"])
+    force_at = exc_table["force_at"] if isinstance(exc_table["force_at"], str) else None
+    case = Case(track=track, force_x=force_x, response_x=response_x, frequency=frequency,
+                force_at=force_at)
+    problem = Problem(name=name, description=description, case=case, source=source, data=data)
+    if tuning_sections is None:
+        return problem
+    spec = tuning_spec(reader, data, problem, variables, tuning_sections,
+                       rebuild=lambda merged, where: build_problem(merged, where, None))
+    return dataclasses.replace(problem, tuning=spec) if spec is not None else problem
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Load and validate a problem file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML problem file (format in the README).
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    ProblemFileError
+        If the file cannot be read, is not valid TOML, or any key is invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ProblemFileError(f"{path}: cannot read the problem file: {reason}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    return build_problem(data, str(path))
+

@@ -1,0 +1,324 @@
+"""Tuning problems: design variables, scenarios, objective, constraints, solver options.
+
+A tuning problem is a :class:`~railtune.tuning.problem.Problem` whose ``[damper]`` gives
+some parameters as ranges (``k1 = { min = 1e6, max = 300e6 }``) and that has an
+``[objective]``.  This module holds the validated description and the numeric
+evaluation of a candidate damper (the numpy engine); :mod:`railtune.tuning.nlp` turns it
+into the CasADi/IPOPT program and :mod:`railtune.tuning.relaxation.relax` into the convex
+relaxation that starts it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from railtune.core.errors import RailtuneError
+from railtune.model.case import Case
+from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+from railtune.tuning.objectives import Objective, WeightedSum
+
+__all__ = [
+    "Constraints",
+    "DesignVariable",
+    "Scenario",
+    "SolverOptions",
+    "TuningSpec",
+]
+
+
+@dataclass(frozen=True)
+class DesignVariable:
+    """A free damper parameter with bounds and a scaling for the NLP.
+
+    Attributes
+    ----------
+    name : str
+        Damper parameter (m1, m2, k1, k2, eta1, eta2).
+    lower, upper : float
+        Bounds in the parameter's SI unit.
+    initial : float or None
+        Starting value for ``start = "given"``.
+    log : bool
+        Scale logarithmically (masses and stiffnesses) or linearly (loss factors).
+        IPOPT sees ``z`` in [0, 1] either way.
+    """
+
+    name: str
+    lower: float
+    upper: float
+    initial: float | None = None
+    log: bool = True
+
+    def to_physical(self, z: Any) -> Any:
+        """Map the scaled variable z in [0, 1] to the parameter (numeric or CasADi)."""
+        if self.log:
+            import casadi as ca
+
+            ratio = math.log(self.upper / self.lower)
+            exp = ca.exp if not isinstance(z, (int, float, np.floating, np.ndarray)) else np.exp
+            return self.lower * exp(ratio * z)
+        return self.lower + (self.upper - self.lower) * z
+
+    def to_scaled(self, value: float) -> float:
+        """Map a parameter value to z in [0, 1]."""
+        if self.log:
+            return math.log(value / self.lower) / math.log(self.upper / self.lower)
+        return (value - self.lower) / (self.upper - self.lower)
+
+    @property
+    def midpoint(self) -> float:
+        """Middle of the bounds in the scaled variable (geometric mean for log)."""
+        return float(self.to_physical(0.5))
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Constraints on the damper.
+
+    Attributes
+    ----------
+    total_mass_max : float or None
+        Largest damper mass per bay (m1 + m2), kg.
+    natural_frequency_low, natural_frequency_high : (float or None, float or None) or None
+        Bounds (min, max), Hz, on the blocked-rail natural frequencies of the
+        mounting in use.
+    """
+
+    total_mass_max: float | None = None
+    natural_frequency_low: tuple[float | None, float | None] | None = None
+    natural_frequency_high: tuple[float | None, float | None] | None = None
+
+    def margins(self, damper) -> np.ndarray:
+        """Return each constraint's relative margin (>= 0 where met).
+
+        Mass: ``1 - m / m_max``; frequency bounds: ``log(f / f_min)``, ``log(f_max / f)``.
+        """
+        out = []
+        if self.total_mass_max is not None:
+            out.append(1 - damper.total_mass / self.total_mass_max)
+        freqs = damper.natural_frequencies()
+        for bounds, value in ((self.natural_frequency_low, freqs[0]),
+                              (self.natural_frequency_high, freqs[-1])):
+            if bounds is not None:
+                lo, hi = bounds
+                if lo is not None:
+                    out.append(math.log(value / lo))
+                if hi is not None:
+                    out.append(math.log(hi / value))
+        return np.array(out)
+
+    def violations(self, damper) -> list[str]:
+        """Return what ``damper`` violates (empty when feasible), 1e-6 relative slack."""
+        out = []
+        if self.total_mass_max is not None and damper.total_mass > self.total_mass_max * (
+                1 + 1e-6):
+            out.append(f"total mass {damper.total_mass:.4g} kg > {self.total_mass_max:g} kg")
+        freqs = damper.natural_frequencies()
+        for which, bounds, value in (("low", self.natural_frequency_low, freqs[0]),
+                                     ("high", self.natural_frequency_high, freqs[-1])):
+            if bounds is None:
+                continue
+            lo, hi = bounds
+            if lo is not None and value < lo * (1 - 1e-6):
+                out.append(f"natural frequency {which} {value:.1f} Hz < {lo:g} Hz")
+            if hi is not None and value > hi * (1 + 1e-6):
+                out.append(f"natural frequency {which} {value:.1f} Hz > {hi:g} Hz")
+        return out
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How the NLP is started and solved.
+
+    Attributes
+    ----------
+    start : {"relaxation", "given", "multistart"}
+        Initial guess: the convex relaxation (default), each variable's
+        ``initial`` (midpoint where absent), or several starts (the relaxation,
+        the midpoint and ``starts - 2`` Latin-hypercube points), best kept.
+    max_iter : int
+        IPOPT iteration limit.
+    tol : float
+        IPOPT convergence tolerance (on the scaled problem).
+    starts : int
+        Number of starts for ``multistart``.
+    ipopt : dict
+        Further IPOPT options, passed through.
+    """
+
+    start: str = "relaxation"
+    max_iter: int = 200
+    tol: float = 1e-8
+    starts: int = 6
+    ipopt: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One operating case the damper must work on (its own track, grid and points).
+
+    Attributes
+    ----------
+    name : str
+        Scenario name.
+    case : Case
+        The load case, its damper at the design's initial values.
+    """
+
+    name: str
+    case: Case
+
+
+@dataclass(frozen=True)
+class TuningSpec:
+    """The tuning part of a problem.
+
+    Attributes
+    ----------
+    variables : tuple of DesignVariable
+        Free damper parameters.
+    objective : Objective or WeightedSum
+        What is minimised (or, for the decay rate, maximised); a weighted sum
+        of objectives from the Python API.
+    aggregate : {"worst", "mean"}
+        How scenarios combine.
+    scenarios : tuple of Scenario
+        The cases; the problem itself when the file lists none.
+    constraints : Constraints
+    solver : SolverOptions
+    """
+
+    variables: tuple[DesignVariable, ...]
+    objective: Objective
+    aggregate: str
+    scenarios: tuple[Scenario, ...]
+    constraints: Constraints
+    solver: SolverOptions
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the free parameters, in order."""
+        return tuple(v.name for v in self.variables)
+
+    def damper(self, values: dict[str, float]):
+        """Return the base damper with the free parameters set to ``values``."""
+        base = self.scenarios[0].case.track.damper
+        return dataclasses.replace(base, **{k: float(v) for k, v in values.items()})
+
+    def damper_from_scaled(self, z: np.ndarray):
+        """Return the damper for scaled variables ``z`` (each in [0, 1])."""
+        return self.damper({v.name: v.to_physical(float(zi)) for v, zi in zip(
+            self.variables, np.clip(z, 0.0, 1.0), strict=True)})
+
+    def scaled(self, damper) -> np.ndarray:
+        """Return the scaled variables of ``damper``, clipped into [0, 1]."""
+        return np.clip([v.to_scaled(getattr(damper, v.name)) for v in self.variables], 0, 1)
+
+    def midpoint(self):
+        """Return the damper at the middle of every variable's range."""
+        return self.damper({v.name: v.midpoint for v in self.variables})
+
+    def given(self):
+        """Return the damper at each variable's ``initial`` (midpoint where absent)."""
+        return self.damper({v.name: v.initial if v.initial is not None else v.midpoint
+                            for v in self.variables})
+
+    # -- numeric evaluation (numpy engine) -------------------------------------------------
+
+    def scenario_receptance(self, scenario: Scenario, damper, kind: str | None = None
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        """Return the band's lines (Hz) and the receptances an objective needs.
+
+        For ``decay-rate`` the columns are the 29 EN 15461 positions from the
+        force, otherwise the scenario's response points.
+        """
+        case = scenario.case
+        objective = self._objective(kind)
+        track = dataclasses.replace(case.track, damper=damper)
+        idx = objective.lines(case.frequency)
+        f = case.frequency[idx]
+        x0 = case.force_x
+        if objective.needs_decay_positions:
+            response = x0 + objective.response_distances(track.spacing)
+            if not track.infinite and response[-1] > track.length * (1 + 1e-12):
+                raise RailtuneError(
+                    f"scenario {scenario.name!r}: the track is too short for the EN 15461 "
+                    f"positions (66 spacings past the force)")
+        else:
+            response = np.array(case.response_x)
+        return f, track.receptance(f, x0, response)
+
+    def scenario_value(self, scenario: Scenario, damper, kind: str | None = None) -> float:
+        """Return the objective value of ``damper`` on one scenario (objective units)."""
+        f, alpha = self.scenario_receptance(scenario, damper, kind)
+        return self._objective(kind).evaluate(f, alpha, scenario.case.track.spacing)
+
+    def value(self, damper, kind: str | None = None, aggregate: str | None = None) -> float:
+        """Return the objective of ``damper`` aggregated over the scenarios.
+
+        ``worst`` is the largest value (the smallest decay rate); ``mean`` the mean.
+        A weighted sum is aggregated as the merit it is.
+        """
+        if kind is None and isinstance(self.objective, WeightedSum):
+            values = [sum(w * self._signed(t, s, damper) for w, t in self.objective.terms)
+                      for s in self.scenarios]
+            if (aggregate or self.aggregate) == "mean":
+                return float(np.mean(values))
+            return float(max(values))
+        objective = self._objective(kind)
+        values = [self.scenario_value(s, damper, kind) for s in self.scenarios]
+        if (aggregate or self.aggregate) == "mean":
+            return float(np.mean(values))
+        return float(min(values) if objective.maximise else max(values))
+
+    def _signed(self, term: Objective, scenario: Scenario, damper) -> float:
+        value = dataclasses.replace(self, objective=term).scenario_value(scenario, damper)
+        return -value if term.maximise else value
+
+    def merit(self, damper, kind: str | None = None) -> float:
+        """Return the value to minimise: the objective, negated for the decay rate."""
+        value = self.value(damper, kind)
+        return -value if self._objective(kind).maximise else value
+
+    def _objective(self, kind: str | None) -> Objective:
+        if kind is None or kind == self.objective.kind:
+            return self.objective
+        return Objective(kind, self.objective.band)
+
+    def feasible(self, damper) -> bool:
+        """Return True if ``damper`` is inside the bounds and satisfies the constraints."""
+        for v in self.variables:
+            value = getattr(damper, v.name)
+            if not v.lower * (1 - 1e-9) <= value <= v.upper * (1 + 1e-9):
+                return False
+        return not self.constraints.violations(damper)
+
+
+def natural_frequency_expressions(model: str, mounting: Mounting, values: dict[str, Any]):
+    """Return the blocked-rail natural frequencies (Hz) as expressions of ``values``.
+
+    Closed-form eigenvalues of the 2x2 pencil (K, M) of the chain in use (sum and
+    product of the squared angular frequencies), smooth in the parameters; the
+    one-mass damper has sqrt(k1 / m1).  Works for floats and CasADi symbols.
+    """
+    import casadi as ca
+
+    sqrt = ca.sqrt
+    if model == "one-mass":
+        return (sqrt(values["k1"] / values["m1"]) / (2 * math.pi),)
+    m1, m2, k1, k2 = values["m1"], values["m2"], values["k1"], values["k2"]
+    if Mounting(mounting) is Mounting.M1_ON_RAIL:  # rail - k1 - m1 - k2 - m2
+        s = (k1 + k2) / m1 + k2 / m2
+    else:  # rail - k2 - m2 - k1 - m1
+        s = (k1 + k2) / m2 + k1 / m1
+    p = k1 * k2 / (m1 * m2)
+    root = sqrt(s * s - 4 * p)
+    return (sqrt((s - root) / 2) / (2 * math.pi), sqrt(2 * p / (s - root)) / (2 * math.pi))
+
+
+DAMPER_TYPES = {"two-mass": TwoMassDamper, "one-mass": OneMassDamper}
