@@ -20,7 +20,12 @@ __version__ = "0.1.0"
 
 from railtune.analysis.compute import decay_rate, pinned_pinned_frequency, ppr_frequency, receptance
 from railtune.analysis.results import DecayRateResult, ReceptanceResult
-from railtune.core.errors import ProblemFileError, RailtuneError, TrackTooShortError
+from railtune.core.errors import (
+    ConvergenceWarning,
+    ProblemFileError,
+    RailtuneError,
+    TrackTooShortError,
+)
 from railtune.model.case import Case
 from railtune.model.dampers import (
     Mounting,
@@ -35,12 +40,14 @@ from railtune.model.support import Support
 from railtune.model.track import Track
 from railtune.problemfile.builder import build_problem, load_problem
 from railtune.tuning.problem import Problem
-from railtune.tuning.solve import SolveResult, Status, solve
+from railtune.tuning.solve import SolveResult, solve
+from railtune.tuning.status import Status
 
 __all__ = [
     "RAIL_PRESETS",
     "BeamTheory",
     "Case",
+    "ConvergenceWarning",
     "DecayRateResult",
     "Mounting",
     "OneMassDamper",

@@ -26,13 +26,14 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_text_atomic
 from railtune.tuning.objectives import KINDS, Objective
+from railtune.tuning.status import SUCCESS
 
 __all__ = ["SUMMARY_COLUMNS", "BatchReport", "Run", "plan_runs", "run_batch", "run_one"]
 
-SUCCESS = ("optimal", "optimal-inaccurate")
+_SUCCEEDED = frozenset(s.value for s in SUCCESS)  # statuses as the run records spell them
 
 SUMMARY_COLUMNS = (
     "run", "problem", "objective_kind", "status", "objective_value", "objective_units",
@@ -128,7 +129,7 @@ def run_one(run: Run) -> dict:
                 raise RailtuneError(f"{run.path}: nothing to tune (no design variables)")
             objective = Objective(run.objective, problem.tuning.objective.band)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
+            warnings.simplefilter("ignore", ConvergenceWarning)
             record = solve(problem, objective).to_dict()
         record["error"] = None
     except RailtuneError as exc:
@@ -154,7 +155,7 @@ class BatchReport:
     @property
     def failures(self) -> int:
         """Runs that did not end optimal or optimal-inaccurate."""
-        return sum(r.get("status") not in SUCCESS for r in self.records)
+        return sum(r.get("status") not in _SUCCEEDED for r in self.records)
 
     @property
     def ok(self) -> bool:
@@ -229,7 +230,7 @@ class _Progress:
 
     def update(self, record: dict) -> None:
         self.done += 1
-        self.failed += record.get("status") not in SUCCESS
+        self.failed += record.get("status") not in _SUCCEEDED
         elapsed = time.perf_counter() - self.start
         left = elapsed / self.done * (self.total - self.done)
         if self.tty:

@@ -16,8 +16,9 @@ import numpy as np
 
 from railtune import __version__
 from railtune.analysis.compute import decay_rate, ppr_frequency, receptance
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.problemfile.builder import load_problem
+from railtune.tuning.status import SUCCESS
 
 __all__ = ["main"]
 
@@ -151,7 +152,7 @@ def _batch(args: argparse.Namespace) -> str:
              f"{report.failures} failed; results in {report.out_dir}/, summary in "
              f"{report.out_dir}/summary.csv"]
     for record in report.records:
-        if record.get("status") not in ("optimal", "optimal-inaccurate"):
+        if record.get("status") not in {s.value for s in SUCCESS}:
             lines.append(f"  {record['batch']['key']}: {record.get('status')}: "
                          f"{record.get('error') or ''}")
     args.exit_status = 0 if report.ok else 1
@@ -210,7 +211,7 @@ def _solve(args: argparse.Namespace) -> str:
     import warnings
 
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the status line says it
+        warnings.simplefilter("ignore", ConvergenceWarning)  # the status line says it
         result = solve(problem)
     d = result.damper
     obj = result.objective

@@ -11,14 +11,11 @@ import pytest
 from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.objectives import KINDS
-from railtune.tuning.relaxation.relax import (
-    RelaxationResult,
-    _GridDamper,
-    _linearise,
-    _model,
-    _modes,
-    relax,
-)
+from railtune.tuning.relaxation import RelaxationResult, relax
+from railtune.tuning.relaxation.convex import step_model
+from railtune.tuning.relaxation.grid import GridDamper
+from railtune.tuning.relaxation.linearise import linearise
+from railtune.tuning.relaxation.modal import modes
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "problems" / "tuning" / "tune-d595-peak.toml"
 
@@ -162,15 +159,15 @@ def test_spec_is_untouched_and_result_frozen():
 def test_modal_decomposition_is_exact_when_undamped(mounting):
     damper = TwoMassDamper(m1=3.65, m2=3.514, k1=50.63e6, k2=5.617e6, eta1=0.0, eta2=0.0,
                            mounting=mounting)
-    freqs, masses, _ = _modes(damper)
+    freqs, masses, _ = modes(damper)
     np.testing.assert_allclose(freqs, damper.natural_frequencies(), rtol=1e-12)
     assert masses.sum() == pytest.approx(damper.total_mass, rel=1e-12)
-    grid = _GridDamper(grid_hz=freqs, weights=masses, eta=0.0)
+    grid = GridDamper(grid_hz=freqs, weights=masses, eta=0.0)
     f = np.array([50.0, 300.0, 900.0, 2000.0])
     np.testing.assert_allclose(grid.dynamic_stiffness(f), damper.dynamic_stiffness(f),
                                rtol=1e-12)
     one = OneMassDamper(m1=2.0, k1=8e6, eta1=0.2)
-    freqs, masses, etas = _modes(one)
+    freqs, masses, etas = modes(one)
     assert (freqs[0], masses[0], etas[0]) == pytest.approx(
         (one.natural_frequencies()[0], 2.0, 0.2), rel=1e-12)
 
@@ -182,11 +179,11 @@ def test_convex_model_is_tight_at_the_linearisation_point(kind):
     grid_hz = np.geomspace(80.0, 2500.0, 30)
     weights = np.zeros(30)
     weights[[8, 20]] = [4.0, 3.164]
-    grid = _GridDamper(grid_hz=grid_hz, weights=weights, eta=0.3)
+    grid = GridDamper(grid_hz=grid_hz, weights=weights, eta=0.3)
     merit = spec.merit(grid)
     scale = 1e-9
-    lins = [_linearise(spec, s, grid, scale) for s in spec.scenarios]
-    problem, _ = _model(spec, lins, weights, 1e-6, (7.164, 7.164), scale, merit)
+    lins = [linearise(spec, s, grid, scale) for s in spec.scenarios]
+    problem, _ = step_model(spec, lins, weights, 1e-6, (7.164, 7.164), scale, merit)
     assert problem.is_dcp()
     problem.solve(solver=cp.CLARABEL)
     assert problem.status == "optimal"

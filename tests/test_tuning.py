@@ -126,7 +126,7 @@ def test_result_is_immutable_and_problem_untouched(problems_dir):
 
 def test_iteration_limit_is_not_optimal(problems_dir):
     problem = small(problems_dir, "tune-d595-band-level", solver__max_iter=2)
-    with pytest.warns(RuntimeWarning, match="did not converge"):
+    with pytest.warns(railtune.ConvergenceWarning, match="did not converge"):
         result = solve(problem)
     assert result.status is Status.ITERATION_LIMIT and not result.success
 

@@ -7,7 +7,7 @@ what to do; the command line prints it on one line and exits with status 2.
 
 from __future__ import annotations
 
-__all__ = ["ProblemFileError", "RailtuneError", "TrackTooShortError"]
+__all__ = ["ConvergenceWarning", "ProblemFileError", "RailtuneError", "TrackTooShortError"]
 
 
 class RailtuneError(ValueError):
@@ -20,3 +20,12 @@ class ProblemFileError(RailtuneError):
 
 class TrackTooShortError(RailtuneError):
     """The truncated track does not contain the positions a computation needs."""
+
+
+class ConvergenceWarning(RuntimeWarning):
+    """A computation returned its best effort without converging.
+
+    Raised (as a warning) by a tuning solve that IPOPT did not finish and by the
+    infinite track's periodic tail when it has not converged; callers filter this
+    class, never every RuntimeWarning.
+    """

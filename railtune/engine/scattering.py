@@ -20,9 +20,12 @@ engine and the CasADi twin.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
+
+from railtune.core.errors import ConvergenceWarning
 
 __all__ = [
     "Scatter",
@@ -200,14 +203,12 @@ def symmetric_limit_reflection(cell: Scatter, squarings: int = 40) -> Mat:
         power = square_symmetric(power)
     worst = max(float(np.max(np.abs(t))) for t in power.tr) if numeric else 0.0
     if numeric and worst >= 1e-18:
-        import warnings
-
         warnings.warn(
             f"the infinite periodic track has not converged at some frequency after 2**60 "
             f"bays (transmission {worst:.1e}): a wave there does not decay (no loss in the "
             f"track, or an exact pinned-pinned mode of an undamped rail); the result is that "
             f"of 2**60 bays. Give the rail or the supports a loss factor.",
-            RuntimeWarning, stacklevel=4)
+            ConvergenceWarning, stacklevel=4)
     return power.rl
 
 

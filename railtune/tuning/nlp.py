@@ -36,27 +36,18 @@ import numpy as np
 
 from railtune.analysis.decay import position_weights
 from railtune.derivatives.symbolic import mapped_receptance, stiffness_rows
+from railtune.tuning.ipopt import run_ipopt
 from railtune.tuning.objectives import Objective, WeightedSum, band_groups
 from railtune.tuning.spec import TuningSpec, natural_frequency_expressions
+from railtune.tuning.status import Status
 
-__all__ = ["NlpRun", "TuningNlp"]
-
-IPOPT_STATUS = {
-    "Solve_Succeeded": "optimal",
-    "Solved_To_Acceptable_Level": "optimal-inaccurate",
-    "Maximum_Iterations_Exceeded": "iteration-limit",
-    "Maximum_CpuTime_Exceeded": "iteration-limit",
-    "Maximum_WallTime_Exceeded": "iteration-limit",
-    "Infeasible_Problem_Detected": "infeasible",
-}
-"""IPOPT return statuses mapped to railtune's; anything else is "failed"."""
-
+__all__ = ["NlpRun", "TuningNlp", "latin_hypercube"]
 
 @dataclass(frozen=True)
 class NlpRun:
     """One IPOPT run: status, final scaled variables, iterations and time."""
 
-    status: str
+    status: Status
     ipopt_status: str
     z: np.ndarray
     iterations: int
@@ -243,27 +234,13 @@ class TuningNlp:
 
     def solve(self, z0: np.ndarray, max_iter: int, tol: float, ipopt: dict) -> NlpRun:
         """Run IPOPT from scaled variables ``z0``; return the run (never raises on failure)."""
-        opts = {
-            "ipopt.max_iter": int(max_iter),
-            "ipopt.tol": float(tol),
-            "ipopt.hessian_approximation": "limited-memory",
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-        }
-        opts.update({f"ipopt.{k}": v for k, v in ipopt.items()})
-        solver = ca.nlpsol("tune", "ipopt", self.nlp, opts)
         lbx = np.concatenate([np.zeros(self.n), np.full(self.extra, -np.inf)])
         ubx = np.concatenate([np.ones(self.n), np.full(self.extra, np.inf)])
-        start = time.perf_counter()
         x0 = self.initial_x(np.clip(z0, 0.0, 1.0))
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
-        stats = solver.stats()
-        seconds = time.perf_counter() - start
-        raw = stats.get("return_status", "unknown")
-        status = IPOPT_STATUS.get(raw, "failed")
-        z = np.clip(np.array(sol["x"]).ravel()[: self.n], 0.0, 1.0)
-        return NlpRun(status, raw, z, int(stats.get("iter_count", 0)), seconds)
+        run = run_ipopt(self.nlp, x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg,
+                        max_iter=max_iter, tol=tol, options=ipopt)
+        z = np.clip(run.x[: self.n], 0.0, 1.0)
+        return NlpRun(run.status, run.ipopt_status, z, run.iterations, run.seconds)
 
 
 def latin_hypercube(n: int, count: int, seed: int = 0) -> np.ndarray:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import enum
 import json
 import os
 import time
@@ -14,25 +13,16 @@ from typing import Any
 import numpy as np
 
 from railtune.analysis.results import ReceptanceResult
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneError
 from railtune.core.files import write_text_atomic
 from railtune.model.case import Case
 from railtune.tuning.nlp import TuningNlp, latin_hypercube
 from railtune.tuning.objectives import KINDS, UNITS, Objective, WeightedSum
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
+from railtune.tuning.status import SUCCESS, Status
 
 __all__ = ["SolveResult", "Status", "solve"]
-
-
-class Status(enum.Enum):
-    """Outcome of a tuning solve (IPOPT's return status mapped honestly)."""
-
-    OPTIMAL = "optimal"
-    OPTIMAL_INACCURATE = "optimal-inaccurate"
-    ITERATION_LIMIT = "iteration-limit"
-    INFEASIBLE = "infeasible"
-    FAILED = "failed"
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +74,7 @@ class SolveResult:
     @property
     def success(self) -> bool:
         """True if the solve converged (optimal or optimal-inaccurate)."""
-        return self.status in (Status.OPTIMAL, Status.OPTIMAL_INACCURATE)
+        return self.status in SUCCESS
 
     def to_dict(self) -> dict:
         """Return the JSON-ready content (see the README for the schema)."""
@@ -195,10 +185,10 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
                         spec.solver.ipopt)
         tuned = spec.damper_from_scaled(run.z)
         runs.append((name, damper, run, tuned, spec.merit(tuned), spec.feasible(tuned)))
-    converged = [r for r in runs if r[2].status in ("optimal", "optimal-inaccurate") and r[5]]
+    converged = [r for r in runs if r[2].status in SUCCESS and r[5]]
     pool = converged or runs
     name, start_damper, run, tuned, _, feasible = min(pool, key=lambda r: r[4])
-    status = Status(run.status)
+    status = run.status
     if status is Status.OPTIMAL and not feasible:
         status = Status.OPTIMAL_INACCURATE
     seconds = time.perf_counter() - clock
@@ -227,6 +217,6 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
     )
     if not result.success:
         warnings.warn(f"{problem.name}: the solve did not converge ({run.ipopt_status}); the "
-                      f"result is IPOPT's last iterate", RuntimeWarning, stacklevel=2)
+                      f"result is IPOPT's last iterate", ConvergenceWarning, stacklevel=2)
     return result
 

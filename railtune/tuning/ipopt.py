@@ -1,0 +1,75 @@
+"""The IPOPT adapter: run an NLP given as CasADi expressions, map IPOPT's statuses."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import casadi as ca
+import numpy as np
+
+from railtune.tuning.status import Status
+
+__all__ = ["STATUS_MAP", "IpoptRun", "run_ipopt"]
+
+STATUS_MAP = MappingProxyType({
+    "Solve_Succeeded": Status.OPTIMAL,
+    "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
+    "Maximum_Iterations_Exceeded": Status.ITERATION_LIMIT,
+    "Maximum_CpuTime_Exceeded": Status.ITERATION_LIMIT,
+    "Maximum_WallTime_Exceeded": Status.ITERATION_LIMIT,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+})
+"""IPOPT return statuses (``solver.stats()["return_status"]``); anything else is FAILED."""
+
+
+@dataclass(frozen=True)
+class IpoptRun:
+    """One IPOPT run.
+
+    Attributes
+    ----------
+    status : Status
+        IPOPT's return status mapped by :data:`STATUS_MAP`.
+    ipopt_status : str
+        IPOPT's own return status.
+    x : ndarray
+        The final iterate (all NLP variables).
+    iterations : int
+        IPOPT iterations.
+    seconds : float
+        Wall-clock time of the solve, s.
+    """
+
+    status: Status
+    ipopt_status: str
+    x: np.ndarray
+    iterations: int
+    seconds: float
+
+
+def run_ipopt(nlp: dict, x0: np.ndarray, *, lbx: np.ndarray, ubx: np.ndarray,
+              lbg: np.ndarray, ubg: np.ndarray, max_iter: int, tol: float,
+              options: dict | None = None) -> IpoptRun:
+    """Solve ``nlp`` (CasADi ``{"x", "f", "g"}``) with IPOPT from ``x0``; never raises on failure.
+
+    IPOPT uses its limited-memory Hessian approximation (exact gradients and
+    Jacobians come from CasADi); ``options`` are further IPOPT options by name.
+    """
+    opts = {
+        "ipopt.max_iter": int(max_iter),
+        "ipopt.tol": float(tol),
+        "ipopt.hessian_approximation": "limited-memory",
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+    }
+    opts.update({f"ipopt.{k}": v for k, v in (options or {}).items()})
+    solver = ca.nlpsol("tune", "ipopt", nlp, opts)
+    start = time.perf_counter()
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    raw = stats.get("return_status", "unknown")
+    return IpoptRun(STATUS_MAP.get(raw, Status.FAILED), raw, np.array(sol["x"]).ravel(),
+                    int(stats.get("iter_count", 0)), time.perf_counter() - start)
