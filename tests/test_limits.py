@@ -227,11 +227,29 @@ def test_reciprocity(rail_loss):
     assert err.max() < 1e-10  # measured 2.4e-14
 
 
+class _Vanishing:
+    """A damper whose dynamic stiffness is ``scale`` times a real one's (k_d -> 0).
+
+    Real dampers refuse stiffnesses below the plausibility table's 100 N/m, so the
+    limit is taken on k_d itself: 1e-11 times the paper's damper is ~1e-3 N/m.
+    """
+
+    def __init__(self, damper, scale):
+        self.damper, self.scale = damper, scale
+
+    def dynamic_stiffness(self, frequency):
+        return self.scale * self.damper.dynamic_stiffness(frequency)
+
+    def stiffness_expression(self, omega, values):
+        return self.scale * self.damper.stiffness_expression(omega, values)
+
+
 @pytest.mark.parametrize(
     "vanishing",
     [
-        TwoMassDamper(m1=3.65, m2=3.514, k1=1e-3, k2=1e-3, eta1=0.35, eta2=0.25),
-        OneMassDamper(m1=3.65, k1=1e-3, eta1=0.3),
+        _Vanishing(TwoMassDamper(m1=3.65, m2=3.514, k1=50.63e6, k2=5.617e6, eta1=0.35,
+                                 eta2=0.25), 1e-11),
+        _Vanishing(OneMassDamper(m1=3.65, k1=50e6, eta1=0.3), 1e-11),
     ],
     ids=["two-mass", "one-mass"],
 )

@@ -11,6 +11,7 @@ import railtune
 from railtune.model.dampers import (
     Mounting,
     TwoMassDamper,
+    chain_stiffness,
     paper_eq37_natural_frequencies,
     paper_eq39_stiffnesses,
 )
@@ -73,7 +74,7 @@ def test_eq39_belongs_to_the_reversed_chain():
     assert (k1, k2) == pytest.approx((88.49e6, 95.44e6), rel=1e-4)
     chain6 = TwoMassDamper(**{**PAPER_DAMPER, "k1": k1, "k2": k2})
     assert chain6.natural_frequencies() == pytest.approx((495.8, 1310.9), abs=0.05)
-    inverse = TwoMassDamper.from_natural_frequencies(
+    inverse = TwoMassDamper.from_frequency_pair(
         f_low=500.0, f_high=1300.0, m1=3.65, m2=3.514, eta1=0.35, eta2=0.25,
         mounting=Mounting.M2_ON_RAIL,
     )
@@ -82,7 +83,7 @@ def test_eq39_belongs_to_the_reversed_chain():
 
 @pytest.mark.parametrize("mounting", list(Mounting))
 def test_inverse_gives_the_target_frequencies(mounting):
-    solutions = TwoMassDamper.from_natural_frequencies(
+    solutions = TwoMassDamper.from_frequency_pair(
         f_low=420.0, f_high=1500.0, m1=2.0, m2=5.0, eta1=0.2, eta2=0.2, mounting=mounting
     )
     assert len(solutions) == 2
@@ -92,7 +93,7 @@ def test_inverse_gives_the_target_frequencies(mounting):
 
 def test_inverse_refuses_unreachable_frequencies():
     with pytest.raises(railtune.RailtuneError, match="spread them further apart"):
-        TwoMassDamper.from_natural_frequencies(
+        TwoMassDamper.from_frequency_pair(
             f_low=1000.0, f_high=1001.0, m1=3.0, m2=3.0, eta1=0.1, eta2=0.1
         )
 
@@ -126,8 +127,10 @@ def test_support_stiffness_equals_paper_eq25():
 def test_one_mass_damper_is_a_two_mass_damper_with_a_negligible_second_mass():
     f = np.geomspace(20.0, 6000.0, 40)
     one = railtune.OneMassDamper(m1=5.0, k1=200e6, eta1=0.3)
-    two = TwoMassDamper(m1=5.0, m2=1e-12, k1=200e6, k2=1e-6, eta1=0.3, eta2=0.0)
-    np.testing.assert_allclose(one.dynamic_stiffness(f), two.dynamic_stiffness(f), rtol=1e-9)
+    # below the plausibility table's floor (1 g, 100 N/m), so on the chain formula itself
+    omega = 2 * np.pi * f
+    two = chain_stiffness(omega, (200e6 * (1 + 0.3j), 1e-6), (5.0, 1e-12))
+    np.testing.assert_allclose(one.dynamic_stiffness(f), two, rtol=1e-9)
     assert one.natural_frequencies()[0] == pytest.approx(np.sqrt(200e6 / 5.0) / (2 * np.pi))
 
 

@@ -15,7 +15,6 @@ from railtune.tuning.relaxation import RelaxationResult, relax
 from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
-from railtune.tuning.relaxation.modal import modes
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "problems" / "tuning" / "tune-d595-peak.toml"
 
@@ -159,7 +158,7 @@ def test_spec_is_untouched_and_result_frozen():
 def test_modal_decomposition_is_exact_when_undamped(mounting):
     damper = TwoMassDamper(m1=3.65, m2=3.514, k1=50.63e6, k2=5.617e6, eta1=0.0, eta2=0.0,
                            mounting=mounting)
-    freqs, masses, _ = modes(damper)
+    freqs, masses, _ = damper.modes()
     np.testing.assert_allclose(freqs, damper.natural_frequencies(), rtol=1e-12)
     assert masses.sum() == pytest.approx(damper.total_mass, rel=1e-12)
     grid = GridDamper(grid_hz=freqs, weights=masses, eta=0.0)
@@ -167,7 +166,7 @@ def test_modal_decomposition_is_exact_when_undamped(mounting):
     np.testing.assert_allclose(grid.dynamic_stiffness(f), damper.dynamic_stiffness(f),
                                rtol=1e-12)
     one = OneMassDamper(m1=2.0, k1=8e6, eta1=0.2)
-    freqs, masses, etas = modes(one)
+    freqs, masses, etas = one.modes()
     assert (freqs[0], masses[0], etas[0]) == pytest.approx(
         (one.natural_frequencies()[0], 2.0, 0.2), rel=1e-12)
 

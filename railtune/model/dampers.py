@@ -23,33 +23,45 @@ stiffness matrices.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
+from abc import ABC, abstractmethod
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from types import MappingProxyType
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 import scipy.linalg
 
-from railtune.core.checks import check_non_negative, check_positive
+from railtune.core.checks import check_positive, check_quantity
 from railtune.core.complexmath import complex_stiffness
 from railtune.core.errors import RailtuneError
 
 __all__ = [
+    "DAMPER_MODELS",
+    "RAIL",
     "Damper",
     "Mounting",
     "OneMassDamper",
+    "Spring",
+    "TrackDamper",
     "TwoMassDamper",
-    "chain_matrices",
     "chain_stiffness",
+    "damper_model",
     "paper_eq37_natural_frequencies",
     "paper_eq39_stiffnesses",
 ]
 
 
 @runtime_checkable
-class Damper(Protocol):
-    """What the track needs of a damper: its dynamic stiffness."""
+class TrackDamper(Protocol):
+    """What the track needs of a damper: its dynamic stiffness, numeric and symbolic.
+
+    Physical dampers are :class:`Damper` subclasses; the convex relaxation's
+    mix of absorbers satisfies this protocol without being one.
+    """
 
     def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
         """Return k_d at ``frequency`` (Hz), complex N/m."""
@@ -58,6 +70,24 @@ class Damper(Protocol):
     def stiffness_expression(self, omega: Any, values: dict[str, Any]) -> Any:
         """Return k_d at ``omega`` (rad/s) with parameters taken from ``values``."""
         ...
+
+
+RAIL = -1
+"""The parent index of a spring attached to the rail."""
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A complex spring of a damper: joins ``parent`` (a mass index or :data:`RAIL`) to ``child``.
+
+    ``stiffness`` and ``loss_factor`` name the damper parameters that set
+    ``k (1 + i eta)`` (paper eq 16).
+    """
+
+    parent: int
+    child: int
+    stiffness: str
+    loss_factor: str
 
 
 def chain_stiffness(omega: Any, springs: tuple, masses: tuple) -> Any:
@@ -99,31 +129,214 @@ class Mounting(enum.Enum):
     M2_ON_RAIL = "m2-on-rail"  # rail - k2 - m2 - k1 - m1, the chain eq (37) belongs to
 
 
-def chain_matrices(masses, springs) -> tuple[np.ndarray, np.ndarray]:
-    """Return the stiffness and mass matrices (K, M) of a chain on a blocked rail.
 
-    ``springs[0]`` joins the (fixed) rail to ``masses[0]``, ``springs[i]`` joins
-    ``masses[i-1]`` to ``masses[i]``; real stiffnesses, N/m, and masses, kg.
+class Damper(ABC):
+    """A rail damper: masses and complex springs hanging from the rail at one point.
+
+    The written contract
+    --------------------
+    A model is a frozen, keyword-only dataclass subclass that defines
+
+    * ``model`` (class variable): its problem-file name, the key of
+      :data:`DAMPER_MODELS`;
+    * :meth:`parameters_for` (class method): its parameter names, given the keys a
+      problem file or a call supplies (models with a variable number of masses
+      count them there);
+    * :meth:`layout`: its mass parameter names (rail outwards) and its
+      :class:`Spring` s, a tree hanging from the rail;
+    * :meth:`from_natural_frequencies` (class method): the dampers with given
+      blocked-rail natural frequencies;
+
+    and, if its fields are not named after its parameters, :meth:`values` and
+    :meth:`with_values`.  Everything else -- the dynamic stiffness numerically
+    and symbolically (one code path), the mass and stiffness matrices on a
+    blocked rail, the natural frequencies (``eigh``) and their closed forms
+    (CasADi-ready), the modes, the total mass, the range checks and
+    :meth:`to_dict` -- follows from the layout here, so a new model is one class
+    and one :data:`DAMPER_MODELS` entry.
     """
-    n = len(masses)
-    stiff = np.zeros((n, n))
-    for i, k in enumerate(springs):
-        stiff[i, i] += k
-        if i > 0:
-            stiff[i - 1, i - 1] += k
-            stiff[i - 1, i] -= k
-            stiff[i, i - 1] -= k
-    return stiff, np.diag(np.asarray(masses, dtype=float))
 
+    model: ClassVar[str]
 
-def _chain_frequencies(masses: tuple, springs: tuple) -> tuple[float, ...]:
-    """Blocked-rail natural frequencies (Hz) of a chain from its M and K matrices."""
-    eig = scipy.linalg.eigh(*chain_matrices(masses, springs), eigvals_only=True)
-    return tuple(float(math.sqrt(max(lam, 0.0)) / (2 * math.pi)) for lam in eig)
+    # -- what a model defines ---------------------------------------------------------
+
+    @classmethod
+    @abstractmethod
+    def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
+        """Return the model's parameter names; ``keys`` are those supplied, if known."""
+
+    @abstractmethod
+    def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
+        """Return the mass parameter names (mass index order) and the springs."""
+
+    @classmethod
+    @abstractmethod
+    def from_natural_frequencies(cls, frequencies: tuple[float, ...], *,
+                                 masses: Mapping[str, float], loss_factors: Mapping[str, float],
+                                 **options: Any) -> tuple[Damper, ...]:
+        """Return the dampers (possibly several, possibly none) with these frequencies, Hz."""
+
+    # -- parameters ---------------------------------------------------------------------
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """The parameter names of this damper, in order."""
+        return self.parameters_for(None)
+
+    def values(self) -> dict[str, float]:
+        """Return the parameters by name (SI units)."""
+        return {name: getattr(self, name) for name in self.parameter_names}
+
+    def with_values(self, **values: float) -> Damper:
+        """Return a copy with the named parameters replaced (checked like any new damper)."""
+        unknown = set(values) - set(self.parameter_names)
+        if unknown:
+            raise RailtuneError(f"a {self.model} damper has no parameter(s) {sorted(unknown)}; "
+                                f"its parameters are {', '.join(self.parameter_names)}")
+        return dataclasses.replace(self, **values)
+
+    def options(self) -> dict[str, str]:
+        """Return the model's non-numeric settings by name (e.g. the mounting)."""
+        return {}
+
+    def quantity(self, name: str) -> str:
+        """Return the plausibility-table quantity of parameter ``name``."""
+        masses, springs = self.layout()
+        if name in masses:
+            return "damper_mass"
+        if any(s.stiffness == name for s in springs):
+            return "damper_stiffness"
+        if any(s.loss_factor == name for s in springs):
+            return "loss_factor"
+        raise RailtuneError(f"a {self.model} damper has no parameter {name!r}; its parameters "
+                            f"are {', '.join(self.parameter_names)}")
+
+    @property
+    def mass_names(self) -> tuple[str, ...]:
+        """Names of the mass parameters."""
+        return self.layout()[0]
+
+    def _check(self) -> None:
+        for name, value in self.values().items():
+            check_quantity(type(self).__name__, name, value, self.quantity(name))
+
+    @property
+    def total_mass(self) -> float:
+        """Mass per bay, kg."""
+        return self.total_mass_expression(self.values())
+
+    def total_mass_expression(self, values: Mapping[str, Any]) -> Any:
+        """Return the sum of the masses taken from ``values`` (numbers or CasADi symbols)."""
+        v = {**self.values(), **values}
+        return sum(v[m] for m in self.mass_names)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return ``model``, the options and every parameter, JSON-ready (SI units)."""
+        return {"model": self.model, **self.options(), **self.values()}
+
+    # -- the dynamic stiffness, numeric and symbolic from one code path ---------------
+
+    def stiffness_expression(self, omega: Any, values: Mapping[str, Any]) -> Any:
+        """Return k_d (N/m) at ``omega`` (rad/s); ``values`` override parameters.
+
+        ``values`` may hold CasADi symbols (the result is then a
+        :class:`~railtune.core.complexmath.SymComplex`) or dual numbers; missing
+        names take this damper's values.  Working out from the free ends, each
+        mass adds ``-omega^2 m`` and each spring joins what hangs below it in
+        series; for the two-mass chain this is the paper's eqs (22), (25).
+        """
+        v = {**self.values(), **values}
+        masses, springs = self.layout()
+        complex_k = [complex_stiffness(v[s.stiffness], v[s.loss_factor]) for s in springs]
+
+        def node(index: int) -> Any:
+            z = -omega * omega * v[masses[index]]
+            for s, k in zip(springs, complex_k, strict=True):
+                if s.parent == index:
+                    below = node(s.child)
+                    z = z + k * below / (k + below)
+            return z
+
+        total = None
+        for s, k in zip(springs, complex_k, strict=True):
+            if s.parent == RAIL:
+                below = node(s.child)
+                term = k * below / (k + below)
+                total = term if total is None else total + term
+        return total
+
+    def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
+        """Return k_d at ``frequency`` (Hz), complex N/m."""
+        omega = 2 * np.pi * np.asarray(frequency, dtype=float)
+        return self.stiffness_expression(omega, {})
+
+    # -- the blocked rail: matrices, natural frequencies, modes --------------------------
+
+    def matrices(self, values: Mapping[str, Any] | None = None) -> tuple[Any, Any]:
+        """Return the stiffness and mass matrices (K, M) on a blocked rail.
+
+        Real stiffnesses (N/m) and masses (kg) from ``values`` (default this
+        damper's); nested lists of numbers or CasADi expressions when ``values``
+        hold symbols, numpy arrays otherwise.
+        """
+        v = {**self.values(), **(values or {})}
+        masses, springs = self.layout()
+        n = len(masses)
+        k = [[0.0] * n for _ in range(n)]
+        for s in springs:
+            ks = v[s.stiffness]
+            k[s.child][s.child] = k[s.child][s.child] + ks
+            if s.parent != RAIL:
+                k[s.parent][s.parent] = k[s.parent][s.parent] + ks
+                k[s.parent][s.child] = k[s.parent][s.child] - ks
+                k[s.child][s.parent] = k[s.child][s.parent] - ks
+        m = [[v[masses[i]] if i == j else 0.0 for j in range(n)] for i in range(n)]
+        if values is None or all(isinstance(x, (int, float)) for x in v.values()):
+            return np.array(k, dtype=float), np.array(m, dtype=float)
+        return k, m
+
+    def natural_frequencies(self) -> tuple[float, ...]:
+        """Return the blocked-rail natural frequencies, Hz, ascending.
+
+        From the eigenvalues of the model's own mass and stiffness matrices (real
+        parts of the stiffnesses), so they belong to the mounting in use, unlike
+        the paper's eq (37).
+        """
+        eig = scipy.linalg.eigh(*self.matrices(), eigvals_only=True)
+        return tuple(float(math.sqrt(max(lam, 0.0)) / (2 * math.pi)) for lam in eig)
+
+    def natural_frequency_expressions(self, values: Mapping[str, Any]) -> tuple[Any, ...]:
+        """Return the natural frequencies (Hz, ascending) as closed-form expressions.
+
+        Smooth in the parameters named in ``values`` (numbers or CasADi symbols),
+        for the NLP's constraints; tested against :meth:`natural_frequencies`.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no closed-form natural frequencies")
+
+    def modes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the blocked-rail modes: frequencies (Hz), effective masses (kg), loss factors.
+
+        With M-normalised mode shapes phi_r and the rigid influence vector iota =
+        (1, ..., 1), the effective mass of mode r is ``(phi_r^T M iota)^2`` (they
+        sum to the total mass) and, undamped,
+        ``k_d(omega) = -omega^2 sum_r m_r omega_r^2 / (omega_r^2 - omega^2)``.  The
+        modal loss factor is the strain-energy weighted mean of the springs'.
+        """
+        stiff, mass = self.matrices()
+        lam, phi = scipy.linalg.eigh(stiff, mass)
+        modal_mass = (phi.T @ mass @ np.ones(mass.shape[0])) ** 2
+        v = self.values()
+        _, springs = self.layout()
+        energy = np.array([
+            v[s.stiffness] * (phi[s.child] - (phi[s.parent] if s.parent != RAIL else 0.0)) ** 2
+            for s in springs])
+        etas = np.array([v[s.loss_factor] for s in springs])
+        return (np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi), modal_mass,
+                (etas @ energy) / energy.sum(axis=0))
 
 
 @dataclass(frozen=True, kw_only=True)
-class TwoMassDamper:
+class TwoMassDamper(Damper):
     """Two-mass rail damper (the pair on both sides of the web counts as one).
 
     Attributes
@@ -147,69 +360,63 @@ class TwoMassDamper:
     eta2: float
     mounting: Mounting = Mounting.M1_ON_RAIL
 
-    parameter_names = ("m1", "m2", "k1", "k2", "eta1", "eta2")
+    model: ClassVar[str] = "two-mass"
 
     def __post_init__(self) -> None:
-        for name, unit in (("m1", "kg"), ("m2", "kg"), ("k1", "N/m"), ("k2", "N/m")):
-            object.__setattr__(
-                self, name, check_positive("TwoMassDamper", name, getattr(self, name), unit)
-            )
-        for name in ("eta1", "eta2"):
-            object.__setattr__(
-                self, name, check_non_negative("TwoMassDamper", name, getattr(self, name), "")
-            )
         object.__setattr__(self, "mounting", Mounting(self.mounting))
-
-    @property
-    def model(self) -> str:
-        """The problem-file name of this damper model."""
-        return "two-mass"
-
-    @property
-    def total_mass(self) -> float:
-        """Mass per bay, kg."""
-        return self.m1 + self.m2
-
-    def values(self) -> dict[str, float]:
-        """Return the parameters by name."""
-        return {name: getattr(self, name) for name in self.parameter_names}
-
-    def _chain(self, v: dict[str, Any]) -> tuple[tuple, tuple]:
-        k1 = complex_stiffness(v["k1"], v["eta1"])
-        k2 = complex_stiffness(v["k2"], v["eta2"])
-        if self.mounting is Mounting.M1_ON_RAIL:
-            return (k1, k2), (v["m1"], v["m2"])
-        return (k2, k1), (v["m2"], v["m1"])
-
-    def stiffness_expression(self, omega: Any, values: dict[str, Any]) -> Any:
-        """Return k_d (N/m) at ``omega`` (rad/s); ``values`` override parameters.
-
-        ``values`` may hold CasADi symbols; missing names take this damper's
-        values.  Paper eqs (22), (25) for ``M1_ON_RAIL``.
-        """
-        v = {**self.values(), **values}
-        springs, masses = self._chain(v)
-        return chain_stiffness(omega, springs, masses)
-
-    def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
-        """Return k_d at ``frequency`` (Hz), complex N/m."""
-        omega = 2 * np.pi * np.asarray(frequency, dtype=float)
-        return self.stiffness_expression(omega, {})
-
-    def natural_frequencies(self) -> tuple[float, float]:
-        """Return the (low, high) natural frequencies on a blocked rail, Hz.
-
-        Computed from the chain's own mass and stiffness matrices (real parts of
-        the stiffnesses), so they belong to the mounting in use, unlike the
-        paper's eq (37).
-        """
-        springs, masses = self._chain({"k1": self.k1, "k2": self.k2, "eta1": 0.0,
-                                       "eta2": 0.0, "m1": self.m1, "m2": self.m2})
-        low, high = _chain_frequencies(masses, tuple(float(np.real(k)) for k in springs))
-        return low, high
+        self._check()
 
     @classmethod
-    def from_natural_frequencies(
+    def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
+        """Return ``m1, m2, k1, k2, eta1, eta2``."""
+        return ("m1", "m2", "k1", "k2", "eta1", "eta2")
+
+    def options(self) -> dict[str, str]:
+        """Return the mounting."""
+        return {"mounting": self.mounting.value}
+
+    def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
+        """Rail - k1 - m1 - k2 - m2, or for ``M2_ON_RAIL`` rail - k2 - m2 - k1 - m1."""
+        if self.mounting is Mounting.M1_ON_RAIL:
+            return ("m1", "m2"), (Spring(RAIL, 0, "k1", "eta1"), Spring(0, 1, "k2", "eta2"))
+        return ("m2", "m1"), (Spring(RAIL, 0, "k2", "eta2"), Spring(0, 1, "k1", "eta1"))
+
+    def natural_frequency_expressions(self, values: Mapping[str, Any]) -> tuple[Any, Any]:
+        """Return (low, high), Hz: the closed-form eigenvalues of the 2x2 pencil (K, M).
+
+        From the sum ``s`` and product ``p`` of the squared angular frequencies;
+        the high one as ``sqrt(2 p / (s - root))``, which does not cancel.
+        Works for floats and CasADi symbols.
+        """
+        import casadi as ca
+
+        v = {**self.values(), **values}
+        m1, m2, k1, k2 = v["m1"], v["m2"], v["k1"], v["k2"]
+        if self.mounting is Mounting.M1_ON_RAIL:  # rail - k1 - m1 - k2 - m2
+            s = (k1 + k2) / m1 + k2 / m2
+        else:  # rail - k2 - m2 - k1 - m1
+            s = (k1 + k2) / m2 + k1 / m1
+        p = k1 * k2 / (m1 * m2)
+        root = ca.sqrt(s * s - 4 * p)
+        return (ca.sqrt((s - root) / 2) / (2 * math.pi),
+                ca.sqrt(2 * p / (s - root)) / (2 * math.pi))
+
+    @classmethod
+    def from_natural_frequencies(cls, frequencies: tuple[float, ...], *,
+                                 masses: Mapping[str, float], loss_factors: Mapping[str, float],
+                                 **options: Any) -> tuple[TwoMassDamper, ...]:
+        """Return the dampers with blocked natural frequencies ``frequencies`` (two, Hz).
+
+        See :meth:`from_frequency_pair`; ``masses`` holds m1 and m2,
+        ``loss_factors`` eta1 and eta2 and ``options`` the mounting.
+        """
+        f_low, f_high = frequencies
+        return cls.from_frequency_pair(f_low=f_low, f_high=f_high, m1=masses["m1"],
+                                       m2=masses["m2"], eta1=loss_factors["eta1"],
+                                       eta2=loss_factors["eta2"], **options)
+
+    @classmethod
+    def from_frequency_pair(
         cls,
         *,
         f_low: float,
@@ -263,7 +470,7 @@ class TwoMassDamper:
 
 
 @dataclass(frozen=True, kw_only=True)
-class OneMassDamper:
+class OneMassDamper(Damper):
     """Single-mass rail damper: rail - k1 - m1.
 
     Attributes
@@ -280,42 +487,57 @@ class OneMassDamper:
     k1: float
     eta1: float
 
-    parameter_names = ("m1", "k1", "eta1")
+    model: ClassVar[str] = "one-mass"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "m1", check_positive("OneMassDamper", "m1", self.m1, "kg"))
-        object.__setattr__(self, "k1", check_positive("OneMassDamper", "k1", self.k1, "N/m"))
-        object.__setattr__(
-            self, "eta1", check_non_negative("OneMassDamper", "eta1", self.eta1, "")
-        )
+        self._check()
 
-    @property
-    def model(self) -> str:
-        """The problem-file name of this damper model."""
-        return "one-mass"
+    @classmethod
+    def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
+        """Return ``m1, k1, eta1``."""
+        return ("m1", "k1", "eta1")
 
-    @property
-    def total_mass(self) -> float:
-        """Mass per bay, kg."""
-        return self.m1
+    def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
+        """Rail - k1 - m1."""
+        return ("m1",), (Spring(RAIL, 0, "k1", "eta1"),)
 
-    def values(self) -> dict[str, float]:
-        """Return the parameters by name."""
-        return {name: getattr(self, name) for name in self.parameter_names}
+    def natural_frequency_expressions(self, values: Mapping[str, Any]) -> tuple[Any]:
+        """Return ``(sqrt(k1 / m1) / (2 pi),)``, Hz, for floats or CasADi symbols."""
+        import casadi as ca
 
-    def stiffness_expression(self, omega: Any, values: dict[str, Any]) -> Any:
-        """Return k_d (N/m) at ``omega`` (rad/s); ``values`` override parameters."""
         v = {**self.values(), **values}
-        return chain_stiffness(omega, (complex_stiffness(v["k1"], v["eta1"]),), (v["m1"],))
+        return (ca.sqrt(v["k1"] / v["m1"]) / (2 * math.pi),)
 
-    def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
-        """Return k_d at ``frequency`` (Hz), complex N/m."""
-        omega = 2 * np.pi * np.asarray(frequency, dtype=float)
-        return self.stiffness_expression(omega, {})
+    @classmethod
+    def from_natural_frequencies(cls, frequencies: tuple[float, ...], *,
+                                 masses: Mapping[str, float], loss_factors: Mapping[str, float],
+                                 **options: Any) -> tuple[OneMassDamper, ...]:
+        """Return the damper with ``k1 = m1 (2 pi f)^2`` for the one frequency ``f``, Hz."""
+        (f,) = frequencies
+        f = check_positive("OneMassDamper", "frequency", f, "Hz")
+        return (cls(m1=masses["m1"], k1=masses["m1"] * (2 * math.pi * f) ** 2,
+                    eta1=loss_factors["eta1"]),)
 
-    def natural_frequencies(self) -> tuple[float]:
-        """Return the blocked-rail natural frequency sqrt(k1/m1)/(2 pi), Hz."""
-        return (math.sqrt(self.k1 / self.m1) / (2 * math.pi),)
+
+DAMPER_MODELS: Mapping[str, type[Damper]] = MappingProxyType({
+    cls.model: cls for cls in (TwoMassDamper, OneMassDamper)
+})
+"""The damper models by problem-file name: a new model is one class and one entry here."""
+
+
+def damper_model(name: str) -> type[Damper]:
+    """Return the damper class registered as ``name``.
+
+    Raises
+    ------
+    RailtuneError
+        For an unknown name, listing the registered models.
+    """
+    try:
+        return DAMPER_MODELS[name]
+    except (KeyError, TypeError):
+        raise RailtuneError(f"unknown damper model {name!r}; the registered models are "
+                            f"{', '.join(repr(m) for m in DAMPER_MODELS)}") from None
 
 
 def paper_eq37_natural_frequencies(

@@ -17,7 +17,7 @@ from railtune.core.errors import RailtuneError
 from railtune.engine import scattering
 from railtune.engine.dense import dense_receptance
 from railtune.engine.wave import wave_receptance
-from railtune.model.dampers import Damper
+from railtune.model.dampers import TrackDamper
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 
@@ -44,7 +44,7 @@ class Track:
         Number of supports N (>= 2), or ``"infinite"`` for the infinite
         periodic track (sleepers at x = k d for every integer k, a damper in
         every bay), solved exactly by its periodic tail.
-    damper : Damper or None
+    damper : TrackDamper or None
         The damper at every mid-bay, or None for the bare track.
     """
 
@@ -52,7 +52,7 @@ class Track:
     support: Support
     spacing: float
     sleepers: int | str
-    damper: Damper | None = None
+    damper: TrackDamper | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -68,7 +68,7 @@ class Track:
             raise RailtuneError(f"Track.sleepers must be >= 2, got {self.sleepers!r}")
         else:
             object.__setattr__(self, "sleepers", int(self.sleepers))
-        if self.damper is not None and not isinstance(self.damper, Damper):
+        if self.damper is not None and not isinstance(self.damper, TrackDamper):
             raise RailtuneError(
                 f"Track.damper must provide dynamic_stiffness(), got {self.damper!r}"
             )

@@ -21,7 +21,6 @@ from railtune.tuning.spec import (
     Scenario,
     SolverOptions,
     TuningSpec,
-    natural_frequency_expressions,
 )
 
 __all__ = ["tuning_spec"]
@@ -136,8 +135,7 @@ def _check_frequency_reach(reader, constraints: Constraints, damper, variables) 
         for corner in itertools.product(*[(v.lower, v.upper) for v in variables]):
             params = {**damper.values(), **{v.name: c for v, c in zip(variables, corner,
                                                                        strict=True)}}
-            freqs = natural_frequency_expressions(damper.model, getattr(
-                damper, "mounting", "m1-on-rail"), params)
+            freqs = damper.natural_frequency_expressions(params)
             values.append(float(freqs[0] if which == "low" else freqs[-1]))
         lo, hi = bounds
         # each frequency is monotone in every stiffness and mass, so the box's

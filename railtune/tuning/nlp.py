@@ -38,7 +38,7 @@ from railtune.analysis.decay import position_weights
 from railtune.derivatives.symbolic import mapped_receptance, stiffness_rows
 from railtune.tuning.ipopt import run_ipopt
 from railtune.tuning.objectives import Objective, WeightedSum, band_groups
-from railtune.tuning.spec import TuningSpec, natural_frequency_expressions
+from railtune.tuning.spec import TuningSpec
 from railtune.tuning.status import Status
 
 __all__ = ["NlpRun", "TuningNlp", "latin_hypercube"]
@@ -193,13 +193,11 @@ class TuningNlp:
         damper = spec.scenarios[0].case.track.damper
         values = {**damper.values(), **physical}
         c = spec.constraints
-        if c.total_mass_max is not None and any(m in physical for m in ("m1", "m2")):
-            total = sum(values[m] for m in ("m1", "m2") if m in values)
-            constraints.append(total / c.total_mass_max)
+        if c.total_mass_max is not None and any(m in physical for m in damper.mass_names):
+            constraints.append(damper.total_mass_expression(values) / c.total_mass_max)
             lower.append(np.array([-np.inf]))
             upper.append(np.array([1.0]))
-        freqs = natural_frequency_expressions(damper.model, getattr(damper, "mounting",
-                                                                    "m1-on-rail"), values)
+        freqs = damper.natural_frequency_expressions(values)
         for bounds, value in ((c.natural_frequency_low, freqs[0]),
                               (c.natural_frequency_high, freqs[-1])):
             if bounds is None:

@@ -19,7 +19,6 @@ import numpy as np
 
 from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
-from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
 from railtune.tuning.objectives import Objective, WeightedSum
 
 __all__ = [
@@ -297,28 +296,3 @@ class TuningSpec:
             if not v.lower * (1 - 1e-9) <= value <= v.upper * (1 + 1e-9):
                 return False
         return not self.constraints.violations(damper)
-
-
-def natural_frequency_expressions(model: str, mounting: Mounting, values: dict[str, Any]):
-    """Return the blocked-rail natural frequencies (Hz) as expressions of ``values``.
-
-    Closed-form eigenvalues of the 2x2 pencil (K, M) of the chain in use (sum and
-    product of the squared angular frequencies), smooth in the parameters; the
-    one-mass damper has sqrt(k1 / m1).  Works for floats and CasADi symbols.
-    """
-    import casadi as ca
-
-    sqrt = ca.sqrt
-    if model == "one-mass":
-        return (sqrt(values["k1"] / values["m1"]) / (2 * math.pi),)
-    m1, m2, k1, k2 = values["m1"], values["m2"], values["k1"], values["k2"]
-    if Mounting(mounting) is Mounting.M1_ON_RAIL:  # rail - k1 - m1 - k2 - m2
-        s = (k1 + k2) / m1 + k2 / m2
-    else:  # rail - k2 - m2 - k1 - m1
-        s = (k1 + k2) / m2 + k1 / m1
-    p = k1 * k2 / (m1 * m2)
-    root = sqrt(s * s - 4 * p)
-    return (sqrt((s - root) / 2) / (2 * math.pi), sqrt(2 * p / (s - root)) / (2 * math.pi))
-
-
-DAMPER_TYPES = {"two-mass": TwoMassDamper, "one-mass": OneMassDamper}

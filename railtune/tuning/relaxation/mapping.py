@@ -17,7 +17,6 @@ from railtune.model.dampers import (
 )
 from railtune.tuning.relaxation.grid import fixed_or_bounds, mass_names
 from railtune.tuning.relaxation.linearise import Linearisation
-from railtune.tuning.relaxation.modal import chain_of, modes
 from railtune.tuning.spec import TuningSpec
 
 
@@ -145,11 +144,12 @@ def build_dampers(spec: TuningSpec, targets: tuple[float, ...], masses: dict[str
         f = clip_into(targets[0], spec.constraints.natural_frequency_low)
         return [project_into_box(spec, OneMassDamper(k1=masses["m1"] * (2 * math.pi * f) ** 2,
                                              **masses, **etas))]
-    ma, mb = chain_of(dataclasses.replace(base, **masses))[0]
+    placed = dataclasses.replace(base, **masses)
+    ma, mb = (placed.values()[m] for m in placed.mass_names)
     out = []
     for f_low, f_high in target_pairs(spec, targets[0], targets[-1], ma, mb):
         try:
-            dampers = TwoMassDamper.from_natural_frequencies(
+            dampers = TwoMassDamper.from_frequency_pair(
                 f_low=f_low, f_high=f_high, **masses, **etas, mounting=base.mounting)
         except RailtuneError:
             continue
@@ -185,7 +185,7 @@ def cluster_candidates(spec: TuningSpec, clusters, total: float, midpoint) -> li
         scored = []
         for masses in mass_options(spec, total, midpoint, (0.2, 0.35, 0.5, 0.65, 0.8)):
             for d in build_dampers(spec, (f_low, f_high), masses, etas):
-                modal = modes(d)[1]
+                modal = d.modes()[1]
                 scored.append((abs(modal[0] / modal.sum() - low_share), d))
         scored.sort(key=lambda s: s[0])
         out += [d for _, d in (scored[:2] if free_mass else scored)]

@@ -68,7 +68,7 @@ non-convex.  Its relaxation works on the damper's dynamic stiffness instead:
 
    Targets are moved into the natural-frequency bounds first, spread until a
    two-mass chain can have them, and turned into stiffnesses by
-   :meth:`TwoMassDamper.from_natural_frequencies` (both solutions) or
+   :meth:`TwoMassDamper.from_frequency_pair` (both solutions) or
    ``k1 = m1 (2 pi f)^2``; masses are clipped into their bounds and scaled
    into the budget; free parameters are clipped into their bounds (fixed ones
    stay); free loss factors take their midpoint.  Cluster candidates that are
@@ -108,7 +108,7 @@ from railtune.tuning.relaxation.mapping import (
     screen_candidates,
     weight_clusters,
 )
-from railtune.tuning.relaxation.modal import modes, on_grid
+from railtune.tuning.relaxation.modal import on_grid
 from railtune.tuning.spec import TuningSpec
 
 __all__ = ["RelaxationResult", "relax"]
@@ -213,7 +213,7 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
     start = time.perf_counter()
     sign = -1.0 if spec.objective.maximise else 1.0
     midpoint = project_into_box(spec, spec.midpoint())
-    freqs, masses, etas = modes(midpoint)
+    freqs, masses, etas = midpoint.modes()
     eta = float(np.sum(masses * etas) / np.sum(masses))
     grid_hz = absorber_grid(spec, grid_points, extend)
     mass = mass_range(spec)
