@@ -178,6 +178,29 @@ class Damper(ABC):
 
     # -- parameters ---------------------------------------------------------------------
 
+    @classmethod
+    def parameter_quantity(cls, name: str) -> str:
+        """Return the plausibility-table quantity of parameter ``name``, from the class alone.
+
+        The models here name their parameters ``m<i>`` (kg), ``k<i>`` (N/m) and
+        ``eta<i>`` (loss factor); a model named otherwise overrides this.
+        """
+        for prefix, quantity in (("eta", "loss_factor"), ("m", "damper_mass"),
+                                 ("k", "damper_stiffness")):
+            if name.startswith(prefix) and name[len(prefix):].isdigit():
+                return quantity
+        raise RailtuneError(f"{cls.__name__} has no parameter {name!r}")
+
+    @classmethod
+    def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
+        """Return the model's options: name -> (allowed values, default)."""
+        return {}
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, float], **options: str) -> Damper:
+        """Return the damper with parameters ``values`` (SI) and ``options`` (e.g. mounting)."""
+        return cls(**values, **options)
+
     @property
     def parameter_names(self) -> tuple[str, ...]:
         """The parameter names of this damper, in order."""
@@ -374,6 +397,11 @@ class TwoMassDamper(Damper):
     def options(self) -> dict[str, str]:
         """Return the mounting."""
         return {"mounting": self.mounting.value}
+
+    @classmethod
+    def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
+        """Return the mounting's values and default."""
+        return {"mounting": (tuple(m.value for m in Mounting), Mounting.M1_ON_RAIL.value)}
 
     def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
         """Rail - k1 - m1 - k2 - m2, or for ``M2_ON_RAIL`` rail - k2 - m2 - k1 - m1."""

@@ -22,13 +22,13 @@ import numpy as np
 
 from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.model.case import Case
-from railtune.model.dampers import OneMassDamper, TwoMassDamper
+from railtune.model.dampers import DAMPER_MODELS
 from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
 from railtune.problemfile.reader import Reader, closest, quote_key
-from railtune.problemfile.schema import _ONE_MASS_KEYS, SECTIONS, TOP_LEVEL_KEYS, Key
+from railtune.problemfile.schema import SECTIONS, TOP_LEVEL_KEYS, Key, damper_keys
 from railtune.problemfile.tuning import tuning_spec
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import DesignVariable
@@ -75,17 +75,24 @@ def _damper(reader: Reader, data: Mapping) -> tuple[Any, tuple[DesignVariable, .
         return None, ()
     section = SECTIONS["damper"]
     raw = data["damper"]
-    model = raw.get("model") if isinstance(raw, dict) else None
-    keys = section.keys
-    if model == "one-mass":
-        keys = tuple(k for k in section.keys if k.name in _ONE_MASS_KEYS)
+    if not isinstance(raw, dict):
+        raise reader.fail("[damper]", raw, "must be a table ([section] in TOML)")
+    if "model" not in raw:
+        raise ProblemFileError(f"{reader.source}: [damper] model is missing: give "
+                               f"{' or '.join(repr(m) for m in DAMPER_MODELS)}")
+    model = reader.value("damper", section.key("model"), raw["model"])
+    cls = DAMPER_MODELS[model]
+    try:
+        keys = damper_keys(cls, tuple(raw))
+    except RailtuneError as exc:
+        raise ProblemFileError(f"{reader.source}: [damper]: {exc}") from None
     values = reader.table(data, section, keys)
     values.pop("model")
+    options = {name: values.pop(name) for name in cls.option_choices()}
     variables = tuple(v for v in values.values() if isinstance(v, DesignVariable))
     for v in variables:
         values[v.name] = v.initial if v.initial is not None else v.midpoint
-    cls = OneMassDamper if model == "one-mass" else TwoMassDamper
-    return cls(**values), variables
+    return cls.from_values(values, **options), variables
 
 
 def build_problem(data: Mapping, source: str = "<memory>",

@@ -7,14 +7,16 @@ Each section is a :class:`Section` of :class:`Key` specifications and
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from typing import Any
 
-from railtune.model.dampers import Mounting
+from railtune.core.checks import QUANTITIES
+from railtune.model.dampers import DAMPER_MODELS, Damper
 from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import BeamTheory
 
-__all__ = ["SECTIONS", "TOP_LEVEL_KEYS", "TUNING_SECTIONS", "Key", "Section"]
+__all__ = ["SECTIONS", "TOP_LEVEL_KEYS", "TUNING_SECTIONS", "Key", "Section", "damper_keys"]
 
 
 @dataclass(frozen=True)
@@ -93,18 +95,23 @@ _SUPPORT_KEYS = (
     Key("ballast_stiffness", "positive", "N/m", plausible=(1e3, 1e12)),
     Key("ballast_loss_factor", "non_negative", "", plausible=(0.0, 5.0)),
 )
-_DAMPER_KEYS = (
-    Key("model", "choice", choices=("two-mass", "one-mass")),
-    Key("mounting", "choice", required=False, default="m1-on-rail",
-        choices=tuple(m.value for m in Mounting)),
-    Key("m1", "positive", "kg", design=True, plausible=(1e-3, 1e4)),
-    Key("m2", "positive", "kg", design=True, plausible=(1e-3, 1e4)),
-    Key("k1", "positive", "N/m", design=True, plausible=(1e2, 1e12)),
-    Key("k2", "positive", "N/m", design=True, plausible=(1e2, 1e12)),
-    Key("eta1", "non_negative", "", design=True, plausible=(0.0, 5.0)),
-    Key("eta2", "non_negative", "", design=True, plausible=(0.0, 5.0)),
-)
-_ONE_MASS_KEYS = ("model", "m1", "k1", "eta1")
+def damper_keys(model: type[Damper], present: Collection[str]) -> tuple[Key, ...]:
+    """Return the keys of ``[damper]`` for ``model`` (given the keys ``present``).
+
+    Built from the damper registry (:data:`~railtune.model.dampers.DAMPER_MODELS`):
+    ``model``, the model's options and its parameters, each a design-variable
+    candidate with the unit and plausible range of its quantity.
+    """
+    keys = [Key("model", "choice", choices=tuple(DAMPER_MODELS))]
+    for name, (choices, default) in model.option_choices().items():
+        keys.append(Key(name, "choice", required=False, default=default, choices=choices))
+    for name in model.parameters_for(present):
+        q = QUANTITIES[model.parameter_quantity(name)]
+        keys.append(Key(name, "positive" if q.positive else "non_negative", q.unit,
+                        design=True, plausible=q.plausible))
+    return tuple(keys)
+
+
 _EXCITATION_KEYS = (
     Key("force_at", "position", "m", choices=("mid-bay", "sleeper")),
     Key("response_at", "positions", "m", required=False, default="force",
@@ -120,7 +127,8 @@ _FREQUENCY_KEYS = (
 SECTIONS: dict[str, Section] = {
     "rail": Section("rail", _RAIL_KEYS),
     "support": Section("support", _SUPPORT_KEYS),
-    "damper": Section("damper", _DAMPER_KEYS, required=False),
+    "damper": Section("damper", (Key("model", "choice", choices=tuple(DAMPER_MODELS)),),
+                      required=False),  # the keys follow the model: damper_keys()
     "excitation": Section("excitation", _EXCITATION_KEYS),
     "frequencies": Section("frequencies", _FREQUENCY_KEYS),
 }
