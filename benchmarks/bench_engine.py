@@ -1,11 +1,11 @@
 """Engine speed: railtune's O(N) wave engine against the paper's dense eq-(35) solve.
 
-Case (issue 2): the paper's 595 mm track with its damper, N = 200 sleepers, 951
+Case: the paper's 595 mm track with its damper, N = 200 sleepers, 951
 frequencies over 100-2000 Hz, point receptance at the centre mid-bay.  Both
 methods run in this process, so the printed ratio is measured on one machine in
 one run.  Also reports the cost of N = 2000 against N = 200.
 
-Run:  python benchmarks/bench_engine.py [--count 951] [--repeat 3] [--quick]
+Run:  python -m benchmarks.bench_engine [--count 951] [--repeat 3] [--quick]
 """
 
 from __future__ import annotations
@@ -13,15 +13,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import platform
-import sys
 from pathlib import Path
 
 import numpy as np
 
 import railtune
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
-from common import best_time as _best_time
+from benchmarks.common import best_time as _best_time
 
 PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "paper-d595-damped.toml"
 

@@ -19,7 +19,7 @@ for ``--dense-repeat`` runs, the best kept), and its time is scaled to the whole
 even one line would take longer than ``--dense-max-line`` seconds, the dense solve is
 skipped.
 
-Run:  python benchmarks/bench_engine_scaling.py [--quick] [--out-dir benchmarks/results]
+Run:  python -m benchmarks.bench_engine_scaling [--quick] [--out-dir benchmarks/results]
 """
 
 from __future__ import annotations
@@ -27,18 +27,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import sys
 from pathlib import Path
 
 import numpy as np
 
 import railtune
+from benchmarks.common import best_time as _best
+from benchmarks.common import machine as _machine
+from benchmarks.common import output_dir
 from railtune.engine.wave import wave_receptance
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
-from common import best_time as _best
-from common import machine as _machine
-from common import output_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEM = ROOT / "problems" / "paper-d595-damped.toml"

@@ -18,28 +18,25 @@ Three parts, all in one process on one machine:
 Writes ``infinite.md`` and the two plots to ``--out-dir`` (default ``benchmarks/results``;
 with ``--quick``, small sizes and a temporary directory unless ``--out-dir`` is given).
 
-Run:  python benchmarks/bench_infinite.py [--quick] [--out-dir benchmarks/results]
+Run:  python -m benchmarks.bench_infinite [--quick] [--out-dir benchmarks/results]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from pathlib import Path
 
 import numpy as np
 
 import railtune
+from benchmarks.common import best_time as _best
+from benchmarks.common import machine as _machine
+from benchmarks.common import output_dir
 from railtune.analysis.bloch import bloch_waves
 from railtune.analysis.compute import pinned_pinned_frequency
 from railtune.engine import scattering
 from railtune.engine.wave import wave_receptance
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
-from common import best_time as _best
-from common import machine as _machine
-from common import output_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"

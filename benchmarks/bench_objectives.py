@@ -20,7 +20,7 @@ study, ``objectives_<problem>_receptance.png`` (1 Hz grid) and
 ``objectives_<problem>_decay.png`` (EN 15461 decay rate on the problem's grid, with the
 EN ISO 3095 curve).
 
-Run:  python benchmarks/bench_objectives.py [PROBLEM ...] [--all] [--quick] [--out-dir DIR]
+Run:  python -m benchmarks.bench_objectives [PROBLEM ...] [--all] [--quick] [--out-dir DIR]
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import sys
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -37,15 +36,12 @@ from pathlib import Path
 import numpy as np
 
 import railtune
+from benchmarks.common import SUITE, coarsen, machine, output_dir, resolve
 from railtune.analysis.bands import band_energy, third_octave_bands
 from railtune.core.errors import RailtuneError
 from railtune.tuning.objectives import KINDS, UNITS, Objective, band_lines
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
-from common import coarsen, machine, output_dir, resolve
-
 ROOT = Path(__file__).resolve().parent.parent
-SUITE = ROOT / "problems" / "tuning"
 PAPER = ROOT / "problems" / "paper-d595-damped.toml"
 EXTRA = ("tune-uic60", "tune-robust-spacing")
 LABEL = {"peak": "peak", "band-average": "band-average", "band-level": "band level",

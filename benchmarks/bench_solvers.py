@@ -27,14 +27,13 @@ is relative to the best feasible result of this run (for band levels, in band en
 the optimiser call.  Evaluations: IPOPT, iterations (summed over the multistart's
 starts); scipy, calls of the numpy merit (finite-difference calls included).
 
-Run:  python benchmarks/bench_solvers.py [PROBLEM ...] [--quick] [--out-dir DIR]
+Run:  python -m benchmarks.bench_solvers [PROBLEM ...] [--quick] [--out-dir DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
 import warnings
 from pathlib import Path
@@ -43,12 +42,9 @@ import numpy as np
 from scipy.optimize import differential_evolution, minimize
 
 import railtune
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
-from common import coarsen, machine, output_dir, resolve, with_start
+from benchmarks.common import SUITE, coarsen, machine, output_dir, resolve, with_start
 
 ROOT = Path(__file__).resolve().parent.parent
-SUITE = ROOT / "problems" / "tuning"
 PENALTY = 1e3
 WITHIN = 0.5  # %: "reaches the best known"
 METHODS = ("IPOPT from relaxation", "IPOPT from midpoint", "IPOPT multistart (6)",

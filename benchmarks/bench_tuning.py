@@ -1,4 +1,4 @@
-"""Tuning benchmarks (issue 3 targets), measured in one run on this machine.
+"""Tuning benchmarks (the tuning speed targets), measured in one run on this machine.
 
 1. The paper problem (problems/tuning/tune-d595-peak.toml: 595 mm, N = 200,
    k1 and k2 free, 381 lines over 100-2000 Hz, peak): ``railtune solve`` end to
@@ -10,7 +10,7 @@
    relaxation and from the midpoint of the bounds against the best known
    objective (best over those starts, a multistart and differential evolution).
 
-Run:  python benchmarks/bench_tuning.py [--quick] [--out benchmarks/results/tuning.md]
+Run:  python -m benchmarks.bench_tuning [--quick] [--out benchmarks/results/tuning.md]
 """
 
 from __future__ import annotations
@@ -27,14 +27,11 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 import railtune
+from benchmarks.common import SUITE, with_start
 from railtune.tuning.nlp import TuningNlp
 from railtune.tuning.solve import solve
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
-from common import with_start
-
 ROOT = Path(__file__).resolve().parent.parent
-SUITE = ROOT / "problems" / "tuning"
 
 
 def de_search(spec, target: float | None = None, maxiter: int = 1000, seed: int = 0):

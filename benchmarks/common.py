@@ -1,4 +1,4 @@
-"""Helpers shared by the benchmark scripts (run them from anywhere; this folder is on sys.path)."""
+"""Helpers shared by the benchmark scripts (``python -m benchmarks.<script>`` from the root)."""
 
 from __future__ import annotations
 

@@ -1,21 +1,19 @@
-"""What each objective's optimum means on the paper's 595 mm track (issue 3 write-up).
+"""What each objective's optimum means on the paper's 595 mm track (the README's table).
 
 Solves the shipped single-objective problems and prints every tuned design under
 every metric, plus the PPR receptance, as a Markdown table.  (The full
-objectives benchmark across the suite is issue 4's.)
+objectives benchmark across the suite is ``bench_objectives``.)
 
-Run:  python benchmarks/compare_objectives_d595.py
+Run:  python -m benchmarks.compare_objectives_d595
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 import railtune
+from benchmarks.common import SUITE
 
-SUITE = Path(__file__).resolve().parent.parent / "problems" / "tuning"
 NAMES = ["tune-d595-peak", "tune-d595-band-average", "tune-d595-band-level",
          "tune-d595-decay-rate", "tune-fig5-above-ppr"]
 

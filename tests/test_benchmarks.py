@@ -6,21 +6,18 @@ from pathlib import Path
 
 import numpy as np
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_engine_benchmark_runs_and_agrees():
-    sys.path.insert(0, str(BENCH))
-    try:
-        import bench_engine
-    finally:
-        sys.path.pop(0)
+    from benchmarks import bench_engine
+
     figures = bench_engine.run(count=11, repeat=1, sleepers=(30, 300))
     assert figures["max_rel_diff"] < 1e-9
     assert np.isfinite(figures["speedup"]) and np.isfinite(figures["scaling"])
 
 
 def test_engine_benchmark_script_quick():
-    proc = subprocess.run([sys.executable, str(BENCH / "bench_engine.py"), "--quick"],
-                          capture_output=True, text=True, check=True)
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.bench_engine", "--quick"],
+                          cwd=ROOT, capture_output=True, text=True, check=True)
     assert "speed-up" in proc.stdout

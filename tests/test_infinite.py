@@ -1,4 +1,4 @@
-"""The infinite periodic track (``sleepers = "infinite"``, issue 5).
+"""The infinite periodic track (``sleepers = "infinite"``).
 
 The infinite track is solved by replacing everything beyond a few bays of the
 force and response points by the limit of the Redheffer star powers of the

@@ -1,6 +1,9 @@
-"""Issue 4 benchmark scripts as smoke tests at small sizes (no timing assertions)."""
+"""The report benchmarks (objectives, solvers, engine scaling) as smoke tests at small sizes.
 
-import importlib.util
+No timing assertions: each runs its ``--quick`` mode and the test checks what it wrote.
+"""
+
+import importlib
 import math
 import subprocess
 import sys
@@ -13,11 +16,7 @@ BENCH = ROOT / "benchmarks"
 
 
 def _load(name: str):
-    spec = importlib.util.spec_from_file_location(f"_issue4_{name}", BENCH / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while it loads
-    spec.loader.exec_module(module)
-    return module
+    return importlib.import_module(f"benchmarks.{name}")
 
 
 @pytest.fixture(scope="module")
@@ -87,8 +86,8 @@ def test_engine_scaling_quick_agrees(tmp_path):
 
 
 def test_quick_script_leaves_committed_results_alone():
-    proc = subprocess.run([sys.executable, str(BENCH / "bench_engine_scaling.py"), "--quick"],
-                          capture_output=True, text=True, check=True)
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.bench_engine_scaling", "--quick"],
+                          cwd=ROOT, capture_output=True, text=True, check=True)
     wrote = Path(proc.stdout.strip().splitlines()[-1].removeprefix("wrote "))
     assert wrote.name == "engine_scaling.md"
     assert wrote.parent.resolve() != (BENCH / "results").resolve()
