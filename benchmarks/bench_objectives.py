@@ -213,8 +213,8 @@ def _tune(problem, kind: str, start: str | None, notes: list) -> Design | None:
         return None
     notes += [f"{kind}: {w.message}" for w in caught if issubclass(w.category, RuntimeWarning)]
     design = Design(f"{kind}-optimal", result.damper, kind=kind, status=result.status.value,
-                    start=result.start["source"], seconds=time.perf_counter() - clock,
-                    iterations=result.solver["iterations"])
+                    start=result.start.source, seconds=time.perf_counter() - clock,
+                    iterations=result.solver.iterations)
     print(f"  {problem.name} / {kind} ({design.start}): {design.status}, "
           f"{design.seconds:.1f} s", flush=True)
     return design

@@ -97,7 +97,7 @@ def run_ipopt(problem, how: str, starts: int) -> dict:
         result = railtune.solve(variant)
     seconds = time.perf_counter() - clock
     return {"damper": result.damper, "seconds": seconds,
-            "evaluations": result.solver["iterations"], "status": result.status.value,
+            "evaluations": result.solver.iterations, "status": result.status.value,
             "unit": "iterations"}
 
 

@@ -93,7 +93,7 @@ def paper_problem(quick: bool) -> list[str]:
     target = spec.merit(result.damper)
     de, state, de_seconds = de_search(spec, target, maxiter=20 if quick else 1000)
     reached = state["reached"]
-    nlp = TuningNlp(spec, result.start["damper"])
+    nlp = TuningNlp(spec, result.start.damper)
     fg = ca.Function("fg", [nlp.nlp["x"]], [nlp.nlp["f"], nlp.nlp["g"],
                                             ca.gradient(nlp.nlp["f"], nlp.nlp["x"]),
                                             ca.jacobian(nlp.nlp["g"], nlp.nlp["x"])])
@@ -108,12 +108,12 @@ def paper_problem(quick: bool) -> list[str]:
         "## Paper problem: tune-d595-peak (595 mm, N = 200, k1 and k2 free, 381 lines, peak)",
         "",
         f"- `railtune solve` end to end (new process, imports included): **{cli_seconds:.2f} s** "
-        f"(target <= 10 s); in process {result.solver['seconds']:.2f} s, status "
-        f"{result.status.value}, {result.solver['iterations']} IPOPT iterations, relaxation "
-        f"{result.solver['relaxation_seconds']:.2f} s",
+        f"(target <= 10 s); in process {result.solver.seconds:.2f} s, status "
+        f"{result.status.value}, {result.solver.iterations} IPOPT iterations, relaxation "
+        f"{result.solver.relaxation_seconds:.2f} s",
         f"- tuned: k1 = {result.damper.k1 / 1e6:.3f} MN/m, k2 = {result.damper.k2 / 1e6:.3f} MN/m,"
         f" natural frequencies {result.natural_frequencies_hz[0]:.1f} / "
-        f"{result.natural_frequencies_hz[1]:.1f} Hz, peak {result.objective['value']:.4e} m/N",
+        f"{result.natural_frequencies_hz[1]:.1f} Hz, peak {result.objective.value:.4e} m/N",
     ]
     de_ok = _within(de.fun, target, spec)
     lines.append(
@@ -121,13 +121,13 @@ def paper_problem(quick: bool) -> list[str]:
         f"({railtune_eval_ms(spec):.1f} ms per evaluation): converged after {de_seconds:.2f} s "
         f"and {state['evals']} evaluations to {de.fun:.4e} "
         f"({'within' if de_ok else 'NOT within'} 0.5 % of railtune's); "
-        f"in-process railtune / DE time ratio **{de_seconds / result.solver['seconds']:.1f}x** "
+        f"in-process railtune / DE time ratio **{de_seconds / result.solver.seconds:.1f}x** "
         f"(target >= 10x)")
     if reached:
         lines.append(
             f"- DE's best first came within 0.5 % after {reached[0]:.2f} s and {reached[1]} "
             f"evaluations (DE cannot know this when it happens): against that, railtune is "
-            f"{reached[0] / result.solver['seconds']:.2f}x as fast")
+            f"{reached[0] / result.solver.seconds:.2f}x as fast")
     else:
         lines.append(f"- differential_evolution did not come within 0.5 % in {de_seconds:.1f} s "
                      f"({state['evals']} evaluations; best {de.fun:.4e})")
@@ -171,8 +171,8 @@ def suite(quick: bool) -> list[str]:
             r = runs[start]
             g = _gap(spec, spec.merit(r.damper), best)
             hits[key] += g <= 0.5
-            cells.append(f"{g:.2f} %, {r.solver['iterations']}, {r.solver['seconds']:.1f}")
-        relax_gap = _gap(spec, spec.merit(runs["relaxation"].start["damper"]), best)
+            cells.append(f"{g:.2f} %, {r.solver.iterations}, {r.solver.seconds:.1f}")
+        relax_gap = _gap(spec, spec.merit(runs["relaxation"].start.damper), best)
         value = -best if spec.objective.maximise else best
         rows.append(f"| {problem.name} | {spec.objective.kind} | {value:.5g} "
                     f"{spec.objective.units} | {cells[0]} | {cells[1]} | {relax_gap:.1f} % |")

@@ -8,7 +8,8 @@ one JSON per run (the ``railtune solve`` schema plus a ``batch`` record) and
 ``summary.csv``.  A run that fails for any reason (a bad file, a solver failure,
 an exception) is recorded with its error; every other run completes.  All files
 are written atomically (temporary file, then rename), by the coordinating
-process only, so an interrupted batch leaves no half-written file.
+process only, so an interrupted batch leaves no half-written file, and with
+the permissions the umask gives any new file.
 """
 
 from __future__ import annotations
@@ -38,10 +39,16 @@ _SUCCEEDED = frozenset(s.value for s in SUCCESS)  # statuses as the run records 
 SUMMARY_COLUMNS = (
     "run", "problem", "objective_kind", "status", "objective_value", "objective_units",
     "peak_m_per_n", "band_average_m_per_n", "band_level_db", "decay_rate_db_per_m",
-    "natural_frequency_low_hz", "natural_frequency_high_hz", "iterations", "seconds",
-    "file", "error",
+    "natural_frequencies_hz", "natural_frequency_low_hz", "natural_frequency_high_hz",
+    "iterations", "seconds", "file", "error",
 )
-"""Columns of ``summary.csv``, one row per run."""
+"""Columns of ``summary.csv``, one row per run.
+
+``natural_frequencies_hz`` lists every blocked-rail natural frequency of the
+tuned damper, ascending, separated by ";" (one per mass, whatever the model);
+``natural_frequency_low_hz`` and ``natural_frequency_high_hz`` are the first and
+the last (the high one empty for a single-mass damper).
+"""
 
 
 @dataclass(frozen=True)
@@ -119,7 +126,7 @@ def run_one(run: Run) -> dict:
     from railtune.tuning.solve import solve
 
     start = time.perf_counter()
-    record: dict = {"problem": Path(run.path).stem, "status": "error"}
+    record: dict = {"problem": Path(run.path).stem, "status": "error", "converged": False}
     try:
         problem = load_problem(run.path)
         record["problem"] = problem.name
@@ -199,6 +206,7 @@ def summary_row(record: dict) -> dict:
         "band_average_m_per_n": metric("band-average"),
         "band_level_db": metric("band-level"),
         "decay_rate_db_per_m": metric("decay-rate"),
+        "natural_frequencies_hz": ";".join(repr(f) for f in freqs),
         "natural_frequency_low_hz": repr(freqs[0]) if freqs else "",
         "natural_frequency_high_hz": repr(freqs[-1]) if len(freqs) > 1 else "",
         "iterations": solver.get("iterations", ""),

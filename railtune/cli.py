@@ -2,26 +2,38 @@
 
 Bad input never shows a traceback: any :class:`~railtune.core.errors.RailtuneError`
 (including problem-file errors, which name the file, section and key) is printed
-on one line to standard error and the exit status is 2.  Outputs are written
-only after everything has been computed, each atomically.
+on one line to standard error and the exit status is 2.  A solve that does not
+converge prints a warning line on standard error and exits 1; its result file is
+still written and says so.  Outputs are written only after everything has been
+computed, each atomically, with the permissions the umask gives any new file.
+
+Commands that write a plot select matplotlib's file-only "Agg" backend once, at
+start-up; the library itself never touches the backend.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import warnings
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from railtune import __version__
 from railtune.analysis.compute import decay_rate, ppr_frequency, receptance
+from railtune.core.checks import QUANTITIES
 from railtune.core.errors import ConvergenceWarning, RailtuneError
+from railtune.core.files import save_figure_atomic
+from railtune.model.dampers import Damper
 from railtune.problemfile.builder import load_problem
 from railtune.tuning.status import SUCCESS
 
 __all__ = ["main"]
 
+EXIT_NOT_SOLVED = 1
 EXIT_BAD_INPUT = 2
 
 
@@ -91,8 +103,9 @@ def _parser() -> argparse.ArgumentParser:
             "[[scenarios]], subject to [constraints], started as [solver] start says. Prints a "
             "summary; the status is 'optimal' only for a converged, feasible solve."
         ),
-        out=("result.json", "write the result as JSON: problem, status, objective, damper, "
-                            "natural_frequencies_hz, start, metrics, solver"),
+        out=("result.json", "write the result as JSON: problem, status, converged, objective, "
+                            "damper, natural_frequencies_hz, start, metrics, solver (written "
+                            "also when the solve does not converge; exit status 1 then)"),
         plot=("tuned.png", "write a plot of the bare track, the start and the tuned design "
                            "(dB re 1 m/N against log frequency) with the objective band marked"),
     )
@@ -140,6 +153,23 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _use_file_backend() -> None:
+    """Select matplotlib's "Agg" backend: the command line writes images, shows none."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+def _save_plot(ax: Any, path: str | os.PathLike) -> None:
+    """Save the figure of ``ax`` to ``path`` atomically and release it."""
+    import matplotlib.pyplot as plt
+
+    try:
+        save_figure_atomic(ax.figure, path, dpi=120)
+    finally:
+        plt.close(ax.figure)
+
+
 def _batch(args: argparse.Namespace) -> str:
     from railtune.batch import run_batch
 
@@ -155,17 +185,12 @@ def _batch(args: argparse.Namespace) -> str:
         if record.get("status") not in {s.value for s in SUCCESS}:
             lines.append(f"  {record['batch']['key']}: {record.get('status')}: "
                          f"{record.get('error') or ''}")
-    args.exit_status = 0 if report.ok else 1
+    args.exit_status = 0 if report.ok else EXIT_NOT_SOLVED
     return "\n".join(lines)
 
 
 def _bloch(args: argparse.Namespace) -> str:
-    import csv
-    import io
-
     from railtune.analysis.bloch import bloch_waves
-    from railtune.analysis.plotting import plot_bloch
-    from railtune.core.files import write_text_atomic
 
     problem = load_problem(args.problem)
     waves = bloch_waves(problem.track, problem.frequency)
@@ -173,16 +198,6 @@ def _bloch(args: argparse.Namespace) -> str:
         decay = decay_rate(problem)
     except RailtuneError:
         decay = None  # a finite track too short for EN 15461: Bloch waves only
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(["frequency_hz", "wave", "multiplier_re", "multiplier_im",
-                     "attenuation_np_per_m", "wavenumber_rad_per_m", "decay_db_per_m"])
-    for i, f in enumerate(waves.frequency):
-        for w in range(2):
-            lam, gamma = waves.multiplier[i, w], waves.propagation_constant[i, w]
-            writer.writerow([f"{f:.10g}", w + 1, f"{lam.real:.10e}", f"{lam.imag:.10e}",
-                             f"{gamma.real:.10e}", f"{gamma.imag:.10e}",
-                             f"{waves.decay_db_per_m[i, w]:.6f}"])
     lines = [f"{problem.name}: Bloch waves of the {problem.track.spacing:g} m bay, "
              f"{waves.frequency.size} frequencies"]
     for f in (250.0, 500.0, 1000.0, 2000.0):
@@ -191,59 +206,60 @@ def _bloch(args: argparse.Namespace) -> str:
             lines.append(f"{waves.frequency[i]:g} Hz: decay {waves.decay_db_per_m[i, 0]:.3f} and "
                          f"{waves.decay_db_per_m[i, 1]:.3f} dB/m")
     if args.out:
-        write_text_atomic(args.out, buf.getvalue())
+        waves.to_csv(args.out)
         lines.append(f"wrote {args.out}")
     if args.plot:
-        plot_bloch(waves, args.plot, decay=decay, title=problem.name)
+        _save_plot(waves.plot(decay=decay, title=problem.name), args.plot)
         lines.append(f"wrote {args.plot}")
     return "\n".join(lines)
 
 
+def _damper_line(damper: Damper) -> str:
+    """Return ``name = value unit`` for every parameter of ``damper``, units from the table."""
+    parts = []
+    for name, value in damper.values().items():
+        unit = QUANTITIES[damper.parameter_quantity(name)].unit
+        parts.append(f"{name} = {value:.4g}" + (f" {unit}" if unit else ""))
+    return ", ".join(parts)
+
+
 def _solve(args: argparse.Namespace) -> str:
-    from railtune.analysis.plotting import plot_tuning
     from railtune.tuning.solve import solve
 
     problem = load_problem(args.problem)
-    if problem.tuning is None:
-        raise RailtuneError(
-            f"{args.problem}: nothing to tune: give [damper] parameters as ranges, e.g. "
-            f"k1 = {{ min = 1e6, max = 300e6 }}, and an [objective]")
-    import warnings
-
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)  # the status line says it
+        warnings.simplefilter("ignore", ConvergenceWarning)  # said below, on stderr
         result = solve(problem)
-    d = result.damper
-    obj = result.objective
-    params = ", ".join(
-        f"{n} = {getattr(d, n):.4g}" for n in ("m1", "m2", "k1", "k2", "eta1", "eta2")
-        if hasattr(d, n))
+    obj, solver = result.objective, result.solver
     lines = [
-        f"{problem.name}: {result.status.value} after {result.solver['iterations']} IPOPT "
-        f"iterations, {result.solver['seconds']:.2f} s",
-        f"objective {obj['kind']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz "
-        f"({obj['aggregate']} of {len(problem.tuning.scenarios)} scenario(s)): "
-        f"{obj['value']:.5g} {obj['units']} (start {result.start['source']}: "
-        f"{result.start['objective']:.5g})",
-        f"damper: {params}",
+        f"{problem.name}: {result.status.value} after {solver.iterations} IPOPT "
+        f"iterations, {solver.seconds:.2f} s",
+        f"objective {obj.kind} over {obj.band_hz[0]:g}-{obj.band_hz[1]:g} Hz "
+        f"({obj.aggregate} of {len(problem.tuning.scenarios)} scenario(s)): "
+        f"{obj.value:.5g} {obj.units} (start {result.start.source}: "
+        f"{result.start.objective:.5g})",
+        f"damper: {_damper_line(result.damper)}",
         "natural frequencies (blocked rail): "
         + ", ".join(f"{f:.1f} Hz" for f in result.natural_frequencies_hz),
         "metrics: " + "; ".join(
-            f"{k} {v['value']:.4g} {v['units']}" for k, v in result.metrics.items()
-            if v["value"] is not None),
+            f"{k} {v.value:.4g} {v.units}" for k, v in result.metrics.items()
+            if v.value is not None),
     ]
     if args.out:
         result.to_json(args.out)
         lines.append(f"wrote {args.out}")
     if args.plot:
-        plot_tuning(result, args.plot, band=tuple(obj["band_hz"]), title=problem.name)
+        _save_plot(result.plot(title=problem.name), args.plot)
         lines.append(f"wrote {args.plot}")
+    if not result.converged:
+        args.warning = (f"{problem.name}: the solve did not converge (IPOPT status "
+                        f"{solver.ipopt_status}, status {result.status.value}); the result is "
+                        f"IPOPT's last iterate")
+        args.exit_status = EXIT_NOT_SOLVED
     return "\n".join(lines)
 
 
 def _receptance(args: argparse.Namespace) -> str:
-    from railtune.analysis.plotting import plot_receptance
-
     problem = load_problem(args.problem)
     result = receptance(problem, method=args.method)
     track = problem.track
@@ -269,15 +285,14 @@ def _receptance(args: argparse.Namespace) -> str:
         result.to_csv(args.out)
         lines.append(f"wrote {args.out}")
     if args.plot:
-        plot_receptance(result, args.plot, bare=bare if track.damper is not None else None,
-                        ppr_hz=ppr, title=problem.name)
+        ax = result.plot(bare=bare if track.damper is not None else None, ppr_hz=ppr,
+                         title=problem.name)
+        _save_plot(ax, args.plot)
         lines.append(f"wrote {args.plot}")
     return "\n".join(lines)
 
 
 def _decay_rate(args: argparse.Namespace) -> str:
-    from railtune.analysis.plotting import plot_decay_rate
-
     problem = load_problem(args.problem)
     result = decay_rate(problem)
     bare = None
@@ -296,7 +311,7 @@ def _decay_rate(args: argparse.Namespace) -> str:
         result.to_csv(args.out)
         lines.append(f"wrote {args.out}")
     if args.plot:
-        plot_decay_rate(result, args.plot, bare=bare, title=problem.name)
+        _save_plot(result.plot(bare=bare, title=problem.name), args.plot)
         lines.append(f"wrote {args.plot}")
     return "\n".join(lines)
 
@@ -307,7 +322,6 @@ _PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif",
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse unwritable outputs before any computing, so nothing partial is left."""
-    import os
     from pathlib import Path
 
     if args.command == "batch":
@@ -325,12 +339,18 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0 ok, 2 bad input)."""
+    """Run the command line; return the exit status.
+
+    0 ok; 1 a solve that did not converge or a batch with failed runs; 2 bad
+    input; 130 interrupted.
+    """
     args = _parser().parse_args(argv)
     commands = {"receptance": _receptance, "decay-rate": _decay_rate, "solve": _solve,
                 "batch": _batch, "bloch": _bloch}
     try:
         _check_outputs(args)
+        if getattr(args, "plot", None):
+            _use_file_backend()
         text = commands[args.command](args)
     except RailtuneError as exc:
         print(f"railtune: error: {exc}", file=sys.stderr)
@@ -343,11 +363,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("railtune: interrupted (a batch keeps its finished results and summary)",
               file=sys.stderr)
         return 130
+    status = getattr(args, "exit_status", 0)
     try:
         print(text)
     except BrokenPipeError:  # e.g. piped into `head`
         sys.stderr.close()
-    return getattr(args, "exit_status", 0)
+        return status
+    if getattr(args, "warning", None):
+        print(f"railtune: warning: {args.warning}", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

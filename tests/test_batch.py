@@ -3,6 +3,7 @@
 import csv
 import importlib
 import json
+import os
 import re
 
 import pytest
@@ -46,6 +47,9 @@ def test_broken_file_is_reported_and_the_others_succeed(batch_dir, tmp_path, cap
         assert float(rows[key]["band_level_db"]) == record["metrics"]["band-level"]["value"]
         assert float(rows[key]["natural_frequency_high_hz"]) == \
             record["natural_frequencies_hz"][1]
+        assert [float(f) for f in rows[key]["natural_frequencies_hz"].split(";")] == \
+            record["natural_frequencies_hz"]
+        assert record["converged"] is True
         assert int(rows[key]["iterations"]) == record["solver"]["iterations"]
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*"))
 
@@ -150,3 +154,15 @@ def test_progress_bar_on_a_terminal_and_log_lines_otherwise():
     lines = plain.getvalue().splitlines()
     assert lines[0].startswith("railtune batch: 1/2 a: optimal")
     assert lines[1].startswith("railtune batch: 2/2 b: error")
+
+
+def test_batch_files_have_the_permissions_of_any_new_file(batch_dir, tmp_path):
+    out = tmp_path / "out"
+    old = os.umask(0o022)
+    try:
+        report = run_batch([batch_dir / "broken.toml"], out, workers=1, progress=False)
+    finally:
+        os.umask(old)
+    assert report.records[0]["converged"] is False
+    modes = {p.name: oct(p.stat().st_mode & 0o777) for p in out.iterdir()}
+    assert modes == {"broken.json": oct(0o644), "summary.csv": oct(0o644)}

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 import railtune
 from railtune.cli import main
@@ -122,9 +123,14 @@ def test_solve_json_and_plot(problems_dir, tmp_path, capsys):
     problem_file = _small_tuning(problems_dir, tmp_path)
     out, plot = tmp_path / "result.json", tmp_path / "tuned.png"
     assert main(["solve", str(problem_file), "--out", str(out), "--plot", str(plot)]) == 0
-    assert "optimal" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "optimal" in text
+    # the damper's own parameters, with the units of the plausibility table
+    assert "damper: m1 = 3.65 kg, m2 = 3.514 kg, k1 = " in text and " N/m, eta1 = 0.35," in text
     data = json.loads(out.read_text())
     assert data["status"] == "optimal" and data["objective"]["kind"] == "band-average"
+    assert data["converged"] is True
+    assert data["damper"]["model"] == "two-mass" and data["damper"]["mounting"] == "m1-on-rail"
     assert data["start"]["source"] == "relaxation"
     assert data["objective"]["value"] <= data["start"]["objective"] * (1 + 1e-9)
     spec = railtune.load_problem(problem_file).tuning
@@ -164,3 +170,60 @@ def test_bloch_csv_and_plot(problems_dir, tmp_path, capsys):
     decay = np.array([float(r[-1]) for r in rows[1:]]).reshape(40, 2)
     assert np.all(decay > 0) and np.all(decay[:, 0] <= decay[:, 1])
     assert plot.stat().st_size > 10_000
+
+
+def test_solve_that_does_not_converge_warns_exits_1_and_still_writes(problems_dir, tmp_path,
+                                                                    capsys):
+    import json
+
+    problem_file = _small_tuning(problems_dir, tmp_path)
+    problem_file.write_text(problem_file.read_text() + '\n[solver]\nmax_iter = 1\n')
+    out, plot = tmp_path / "result.json", tmp_path / "tuned.png"
+    assert main(["solve", str(problem_file), "--out", str(out), "--plot", str(plot)]) == 1
+    captured = capsys.readouterr()
+    assert "iteration-limit after 1 IPOPT iterations" in captured.out
+    warning = [line for line in captured.err.splitlines() if line.startswith("railtune: ")]
+    assert len(warning) == 1 and warning[0].startswith("railtune: warning: tune-d595-band-")
+    assert "did not converge (IPOPT status Maximum_Iterations_Exceeded" in warning[0]
+    assert warning[0].endswith("the result is IPOPT's last iterate")
+    data = json.loads(out.read_text())
+    assert data["status"] == "iteration-limit" and data["converged"] is False
+    assert data["solver"]["ipopt_status"] == "Maximum_Iterations_Exceeded"
+    assert plot.stat().st_size > 10_000
+
+
+def test_outputs_have_the_permissions_of_any_new_file(problems_dir, tmp_path):
+    problem_file = _small(problems_dir, tmp_path)
+    out, plot = tmp_path / "r.csv", tmp_path / "r.png"
+    old = os.umask(0o022)
+    try:
+        assert main(["receptance", str(problem_file), "--out", str(out),
+                     "--plot", str(plot)]) == 0
+    finally:
+        os.umask(old)
+    assert oct(out.stat().st_mode & 0o777) == oct(0o644)
+    assert oct(plot.stat().st_mode & 0o777) == oct(0o644)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "paper-d595-damped.toml", "r.csv", "r.png"]  # no temporary file left behind
+
+
+def test_plot_commands_select_agg_and_the_library_does_not(problems_dir, tmp_path):
+    """The command line selects Agg itself; ``railtune`` alone keeps the caller's backend."""
+    problem_file = _small(problems_dir, tmp_path)
+    code = (
+        "import matplotlib, sys\n"
+        "matplotlib.use('svg')\n"
+        "import railtune\n"
+        "from railtune.cli import main\n"
+        f"problem = railtune.load_problem({str(problem_file)!r})\n"
+        "railtune.receptance(problem).plot()\n"
+        "print(matplotlib.get_backend())\n"
+        f"main(['receptance', {str(problem_file)!r}, '--plot', {str(tmp_path / 'r.png')!r}])\n"
+        "print(matplotlib.get_backend())\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, env=env, cwd=tmp_path)
+    lines = proc.stdout.split()
+    assert lines[0] == "svg" and lines[-1].lower() == "agg"

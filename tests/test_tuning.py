@@ -84,9 +84,9 @@ def test_scenarios_worst_and_mean(problems_dir):
     result = solve(problem)
     assert result.success
     per = [spec.scenario_value(s, result.damper) for s in spec.scenarios]
-    assert result.objective["value"] == pytest.approx(max(per))
+    assert result.objective.value == pytest.approx(max(per))
     mean = small(problems_dir, "tune-robust-spacing", objective__aggregate="mean")
-    assert solve(mean).objective["value"] == pytest.approx(
+    assert solve(mean).objective.value == pytest.approx(
         np.mean([mean.tuning.scenario_value(s, solve(mean).damper)
                  for s in mean.tuning.scenarios]), rel=1e-9)
 
@@ -178,8 +178,8 @@ def test_weighted_sum_of_objectives(problems_dir):
     assert nlp.values(spec.scaled(damper))[0] == pytest.approx(expected, rel=1e-9)
     assert spec.value(damper) == pytest.approx(expected, rel=1e-12)
     result = solve(problem, ws)
-    assert result.success and result.objective["kind"] == "weighted-sum"
-    assert result.objective["value"] <= result.start["objective"] + 1e-9
+    assert result.success and result.objective.kind == "weighted-sum"
+    assert result.objective.value <= result.start.objective + 1e-9
     assert problem.tuning.objective.kind == "band-level"  # the problem is untouched
     with pytest.raises(railtune.RailtuneError, match="weighted-sum terms"):
         WeightedSum(((1.0, Objective("peak", (100.0, 2000.0))),))

@@ -17,11 +17,18 @@ far-field decay.
 
 from __future__ import annotations
 
+import csv
+import io
+import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from railtune.analysis.plotting import draw_bloch, new_axes
+from railtune.analysis.results import DecayRateResult
 from railtune.core.errors import RailtuneError
+from railtune.core.files import write_text_atomic
 from railtune.model.track import Track
 
 __all__ = ["BlochWaves", "bloch_waves"]
@@ -48,6 +55,54 @@ class BlochWaves:
     multiplier: np.ndarray
     propagation_constant: np.ndarray
     decay_db_per_m: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("frequency", "multiplier", "propagation_constant", "decay_db_per_m"):
+            arr = np.array(getattr(self, name))
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def to_csv(self, path: str | os.PathLike | None = None) -> str:
+        """Return (and write atomically to ``path`` if given) the table as CSV.
+
+        Columns ``frequency_hz,wave,multiplier_re,multiplier_im,
+        attenuation_np_per_m,wavenumber_rad_per_m,decay_db_per_m``, one row per
+        frequency and wave (wave 1 the least decaying).
+        """
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["frequency_hz", "wave", "multiplier_re", "multiplier_im",
+                         "attenuation_np_per_m", "wavenumber_rad_per_m", "decay_db_per_m"])
+        for i, f in enumerate(self.frequency):
+            for w in range(self.multiplier.shape[1]):
+                lam, gamma = self.multiplier[i, w], self.propagation_constant[i, w]
+                writer.writerow([f"{f:.10g}", w + 1, f"{lam.real:.10e}", f"{lam.imag:.10e}",
+                                 f"{gamma.real:.10e}", f"{gamma.imag:.10e}",
+                                 f"{self.decay_db_per_m[i, w]:.6f}"])
+        text = buf.getvalue()
+        if path is not None:
+            write_text_atomic(path, text)
+        return text
+
+    def plot(self, ax: Any = None, *, decay: DecayRateResult | None = None,
+             title: str = "") -> Any:
+        """Plot the decay (dB/m) of both waves against frequency; return the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw; a new figure is created only when omitted.
+        decay : DecayRateResult, optional
+            The track's EN 15461 decay rate per band, overlaid as points.
+        title : str
+            Axes title.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn.
+        """
+        return draw_bloch(new_axes() if ax is None else ax, self, decay=decay, title=title)
 
 
 def _inv2(m):

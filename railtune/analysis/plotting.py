@@ -1,63 +1,59 @@
-"""Plots of receptance and decay-rate results (matplotlib, non-interactive)."""
+"""Drawing of result objects on matplotlib axes.
+
+Each function draws one kind of result on the axes it is given and returns
+them, so that scripts and notebooks compose figures; the results' own
+``plot(ax=None)`` methods call these.  Nothing here selects a matplotlib
+backend: pyplot is imported only to create a figure when no axes are given,
+and the caller's backend (a notebook's, a GUI's, or the command line's "Agg")
+is left as it is.
+"""
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from railtune.analysis.results import DecayRateResult, ReceptanceResult
+__all__ = ["draw_bloch", "draw_decay_rate", "draw_receptance", "draw_tuning", "new_axes"]
 
-__all__ = ["plot_decay_rate", "plot_receptance"]
+FIGSIZE = (8, 4.8)
+"""Size of a figure created for a plot, inches."""
 
 
-def _figure():
-    import matplotlib
-
-    matplotlib.use("Agg")
+def new_axes() -> Any:
+    """Return the axes of a new pyplot figure (constrained layout, :data:`FIGSIZE`)."""
     import matplotlib.pyplot as plt
 
-    return plt.subplots(figsize=(8, 4.8), layout="constrained")
+    _, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
+    return ax
 
 
-def _save(fig, path: str | os.PathLike) -> None:
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-        plt.close(fig)
+def _finish(ax: Any, xlabel: str, ylabel: str, title: str) -> Any:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
 
 
-def plot_receptance(
-    result: ReceptanceResult,
-    path: str | os.PathLike,
-    *,
-    bare: ReceptanceResult | None = None,
-    ppr_hz: float | None = None,
-    title: str = "",
-) -> None:
-    """Plot receptance magnitude (dB re 1 m/N) against log frequency to ``path``.
+def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | None = None,
+                    title: str = "") -> Any:
+    """Draw receptance magnitude (dB re 1 m/N) against log frequency; return ``ax``.
 
     Parameters
     ----------
-    result : ReceptanceResult
-        The receptance to plot, one curve per response point.
-    path : path-like
-        Output image (PNG, SVG, PDF by suffix).
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    result : railtune.analysis.results.ReceptanceResult
+        The receptance, one curve per response point: ``20 log10 |alpha|``.
     bare : ReceptanceResult, optional
         The bare track's receptance at the same points, drawn dashed.
     ppr_hz : float, optional
-        Pinned-pinned resonance frequency of the bare track, marked.
+        Pinned-pinned resonance frequency of the bare track, Hz, marked.
     title : str
-        Figure title.
+        Axes title (default: the force position).
     """
-    fig, ax = _figure()
     several = result.x.size > 1
     for j, x in enumerate(result.x):
         where = f" at x = {x:.3f} m" if several else ""
@@ -70,23 +66,24 @@ def plot_receptance(
         ax.axvline(ppr_hz, color="grey", lw=0.8, ls=":")
         ax.annotate(f"PPR {ppr_hz:.0f} Hz", (ppr_hz, 0.97), xycoords=("data", "axes fraction"),
                     ha="left", va="top", fontsize=8, color="grey")
-    ax.set_xlabel("Frequency (Hz)")
-    ax.set_ylabel("Receptance magnitude (dB re 1 m/N)")
-    ax.set_title(title or f"Receptance, force at x0 = {result.force_x:.3f} m")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    return _finish(ax, "Frequency (Hz)", "Receptance magnitude (dB re 1 m/N)",
+                   title or f"Receptance, force at x0 = {result.force_x:.3f} m")
 
 
-def plot_decay_rate(
-    result: DecayRateResult,
-    path: str | os.PathLike,
-    *,
-    bare: DecayRateResult | None = None,
-    title: str = "",
-) -> None:
-    """Plot decay rate (dB/m) per one-third-octave band with the EN ISO 3095 limit."""
-    fig, ax = _figure()
+def draw_decay_rate(ax: Any, result: Any, *, bare: Any = None, title: str = "") -> Any:
+    """Draw decay rate (dB/m) per one-third-octave band with the EN ISO 3095 limit.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    result : railtune.analysis.results.DecayRateResult
+        The decay rate per band (EN 15461).
+    bare : DecayRateResult, optional
+        The bare track's decay rate, drawn dashed.
+    title : str
+        Axes title.
+    """
     ax.semilogx(result.band, result.decay_rate, "o-", label=result.label or "track")
     if bare is not None:
         ax.semilogx(bare.band, bare.decay_rate, "s--", alpha=0.7, label="bare track")
@@ -97,30 +94,25 @@ def plot_decay_rate(
     ax.set_yscale("log")
     ax.set_xticks(result.band, [f"{b:g}" for b in result.band], rotation=90, fontsize=7)
     ax.minorticks_off()
-    ax.set_xlabel("One-third-octave band (Hz)")
-    ax.set_ylabel("Track decay rate (dB/m)")
-    ax.set_title(title or "Track decay rate (EN 15461)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    return _finish(ax, "One-third-octave band (Hz)", "Track decay rate (dB/m)",
+                   title or "Track decay rate (EN 15461)")
 
 
-def plot_tuning(result, path: str | os.PathLike, *, band: tuple[float, float] | None = None,
-                title: str = "") -> None:
-    """Plot bare track, start and tuned design (dB re 1 m/N, log frequency), band marked.
+def draw_tuning(ax: Any, result: Any, *, band: tuple[float, float] | None = None,
+                title: str = "") -> Any:
+    """Draw bare track, start and tuned design (dB re 1 m/N, log frequency), band shaded.
 
     Parameters
     ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
     result : railtune.tuning.solve.SolveResult
         A tuning result (its ``bare``, ``before`` and ``after`` receptances).
-    path : path-like
-        Output image.
     band : (float, float), optional
         The objective band, Hz, shaded.
     title : str
-        Figure title.
+        Axes title (default: the problem name).
     """
-    fig, ax = _figure()
     several = result.after.x.size > 1
     for j, x in enumerate(result.after.x):
         where = f" at x = {x:.3f} m" if several else ""
@@ -133,38 +125,29 @@ def plot_tuning(result, path: str | os.PathLike, *, band: tuple[float, float] | 
     if band is not None:
         ax.axvspan(band[0], band[1], color="tab:green", alpha=0.06,
                    label=f"objective band {band[0]:g}-{band[1]:g} Hz")
-    ax.set_xlabel("Frequency (Hz)")
-    ax.set_ylabel("Receptance magnitude (dB re 1 m/N)")
-    ax.set_title(title or result.problem)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    return _finish(ax, "Frequency (Hz)", "Receptance magnitude (dB re 1 m/N)",
+                   title or result.problem)
 
 
-def plot_bloch(waves, path: str | os.PathLike, *, decay: DecayRateResult | None = None,
-               title: str = "") -> None:
-    """Plot the decay (dB/m) of both Bloch waves against frequency, EN 15461 overlaid.
+def draw_bloch(ax: Any, waves: Any, *, decay: Any = None, title: str = "") -> Any:
+    """Draw the decay (dB/m) of both Bloch waves against frequency, EN 15461 overlaid.
 
     Parameters
     ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
     waves : railtune.analysis.bloch.BlochWaves
-        The Bloch waves.
-    path : path-like
-        Output image.
+        The Bloch waves, ``-20 log10 |lambda| / d`` per wave.
     decay : DecayRateResult, optional
-        The track's EN 15461 decay rate per band, drawn as points.
+        The track's EN 15461 decay rate per band, drawn as points at the exact
+        mid-band frequencies.
     title : str
-        Figure title.
+        Axes title.
     """
-    fig, ax = _figure()
     ax.loglog(waves.frequency, waves.decay_db_per_m[:, 0], label="Bloch wave 1 (least decaying)")
     ax.loglog(waves.frequency, waves.decay_db_per_m[:, 1], "--", label="Bloch wave 2")
     if decay is not None:
         ax.loglog(decay.centre, decay.decay_rate, "ko", ms=4,
                   label="EN 15461 decay rate (transfer receptances)")
-    ax.set_xlabel("Frequency (Hz)")
-    ax.set_ylabel("Decay (dB/m)")
-    ax.set_title(title or "Bloch waves of the periodic track")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    return _finish(ax, "Frequency (Hz)", "Decay (dB/m)",
+                   title or "Bloch waves of the periodic track")

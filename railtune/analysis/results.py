@@ -1,4 +1,8 @@
-"""Result objects of the receptance and decay-rate computations."""
+"""Result objects of the receptance and decay-rate computations.
+
+Each result exports its table (``to_csv``) and plots itself (``plot(ax=None)``
+returns the axes it drew, creating a figure only when none is given).
+"""
 
 from __future__ import annotations
 
@@ -6,9 +10,11 @@ import csv
 import io
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from railtune.analysis.plotting import draw_decay_rate, draw_receptance, new_axes
 from railtune.core.files import write_text_atomic
 
 __all__ = ["DecayRateResult", "ReceptanceResult"]
@@ -77,6 +83,29 @@ class ReceptanceResult:
             write_text_atomic(path, text)
         return text
 
+    def plot(self, ax: Any = None, *, bare: ReceptanceResult | None = None,
+             ppr_hz: float | None = None, title: str = "") -> Any:
+        """Plot the magnitude (dB re 1 m/N) against log frequency; return the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw; a new figure is created only when omitted.
+        bare : ReceptanceResult, optional
+            The bare track's receptance at the same points, drawn dashed.
+        ppr_hz : float, optional
+            Pinned-pinned resonance of the bare track, Hz, marked.
+        title : str
+            Axes title (default: the force position).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn, one line per response point (plus the bare track's).
+        """
+        return draw_receptance(new_axes() if ax is None else ax, self, bare=bare,
+                               ppr_hz=ppr_hz, title=title)
+
 
 @dataclass(frozen=True, eq=False)
 class DecayRateResult:
@@ -133,3 +162,23 @@ class DecayRateResult:
         if path is not None:
             write_text_atomic(path, text)
         return text
+
+    def plot(self, ax: Any = None, *, bare: DecayRateResult | None = None,
+             title: str = "") -> Any:
+        """Plot the decay rate (dB/m) per band with the EN ISO 3095 limit; return the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw; a new figure is created only when omitted.
+        bare : DecayRateResult, optional
+            The bare track's decay rate, drawn dashed.
+        title : str
+            Axes title.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn.
+        """
+        return draw_decay_rate(new_axes() if ax is None else ax, self, bare=bare, title=title)

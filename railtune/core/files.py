@@ -1,25 +1,84 @@
-"""Output files written atomically: a result is either complete on disk or absent."""
+"""Output files written atomically: a result is either complete on disk or absent.
+
+Each output goes to a temporary file beside its target and is renamed over it,
+so an interrupted write never leaves a half-written file.  The temporary file
+is created with mode ``0o666`` filtered by the process umask, as ``open(path,
+"w")`` would create it, so outputs get the same permissions as any other file
+the user writes (``tempfile.mkstemp`` would make them ``0o600``).  Creating it
+with that mode lets the kernel apply the umask; reading the umask would mean
+setting it, which is process-wide and not thread-safe.
+"""
 
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from pathlib import Path
+from typing import Any, BinaryIO
 
-__all__ = ["write_text_atomic"]
+__all__ = ["save_figure_atomic", "write_text_atomic"]
+
+_ATTEMPTS = 100
+
+
+def _create_temporary(path: Path) -> tuple[int, Path]:
+    """Create a new empty file beside ``path``; return its descriptor and path.
+
+    ``O_EXCL`` makes the name ours alone; ``O_NOFOLLOW`` refuses a planted link.
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | \
+        getattr(os, "O_BINARY", 0)
+    for _ in range(_ATTEMPTS):
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name beside {path} after {_ATTEMPTS} attempts")
+
+
+def _write_atomic(path: str | os.PathLike, write: Any) -> None:
+    """Call ``write(handle)`` on a fresh temporary file, then rename it to ``path``."""
+    path = Path(path)
+    fd, tmp = _create_temporary(path)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename.
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` through a temporary file.
 
-    An interrupted write never leaves a half-written file behind.
+    Parameters
+    ----------
+    path : path-like
+        The output file; replaced if it exists.
+    text : str
+        The content.
     """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    data = text.encode("utf-8")
+    _write_atomic(path, lambda handle: handle.write(data))
+
+
+def save_figure_atomic(figure: Any, path: str | os.PathLike, *, dpi: float = 120) -> None:
+    """Save a matplotlib figure to ``path`` through a temporary file and a rename.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure (anything with matplotlib's ``savefig``).
+    path : path-like
+        The image; its suffix names the format (``.png``, ``.svg``, ``.pdf``, ...).
+    dpi : float
+        Resolution of raster formats, dots per inch.
+    """
+    fmt = Path(path).suffix.lstrip(".").lower() or None
+
+    def write(handle: BinaryIO) -> None:
+        figure.savefig(handle, format=fmt, dpi=dpi)
+
+    _write_atomic(path, write)

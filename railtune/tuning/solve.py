@@ -2,30 +2,198 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
+import enum
+import io
 import json
 import os
 import time
 import warnings
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from railtune.analysis.plotting import draw_tuning, new_axes
 from railtune.analysis.results import ReceptanceResult
 from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneError
 from railtune.core.files import write_text_atomic
 from railtune.model.case import Case
+from railtune.model.dampers import Damper
 from railtune.tuning.nlp import TuningNlp, latin_hypercube
 from railtune.tuning.objectives import KINDS, UNITS, Objective, WeightedSum
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
 from railtune.tuning.status import SUCCESS, Status
 
-__all__ = ["SolveResult", "Status", "solve"]
+__all__ = [
+    "MetricRecord",
+    "ObjectiveRecord",
+    "SolveResult",
+    "SolverRecord",
+    "StartRecord",
+    "Status",
+    "TermRecord",
+    "solve",
+]
+
+# Field metadata read by the JSON walker (:func:`_jsonable`): a field marked
+# _NOT_IN_JSON holds arrays or solver objects that the JSON does not carry; one
+# marked _OMIT_EMPTY is left out of the JSON when empty (a single objective has no terms).
+_JSON = "railtune.json"
+_NOT_IN_JSON = {_JSON: "skip"}
+_OMIT_EMPTY = {_JSON: "omit-empty"}
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, kw_only=True)
+class TermRecord:
+    """One term of a weighted-sum objective.
+
+    Attributes
+    ----------
+    weight : float
+        The term's weight (carries the units of the trade-off).
+    kind : str
+        The term's objective kind.
+    band_hz : (float, float)
+        The term's band, Hz.
+    """
+
+    weight: float
+    kind: str
+    band_hz: tuple[float, float]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectiveRecord:
+    """The objective of a solve and its value at the tuned design.
+
+    Attributes
+    ----------
+    kind : str
+        Objective kind (``"weighted-sum"`` for a weighted sum).
+    value : float
+        Value at the tuned design, aggregated over the scenarios, in ``units``.
+    units : str
+        Units of ``value``.
+    band_hz : (float, float)
+        The band, Hz (for a weighted sum the span of its terms' bands).
+    aggregate : str
+        How the scenarios are combined (``"worst"`` or ``"mean"``).
+    terms : tuple of TermRecord
+        The terms of a weighted sum; empty (and absent from the JSON) otherwise.
+    """
+
+    kind: str
+    value: float
+    units: str
+    band_hz: tuple[float, float]
+    aggregate: str
+    terms: tuple[TermRecord, ...] = field(default=(), metadata=_OMIT_EMPTY)
+
+
+@dataclass(frozen=True, kw_only=True)
+class StartRecord:
+    """Where the solve started.
+
+    Attributes
+    ----------
+    source : str
+        ``"relaxation"``, ``"given"``, or ``"multistart:<name>"`` (the start of
+        the best run: ``relaxation``, ``midpoint`` or ``sample-<i>``).
+    damper : Damper
+        The starting damper.
+    objective : float
+        The objective at the start, in the objective's units.
+    """
+
+    source: str
+    damper: Damper
+    objective: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class MetricRecord:
+    """The tuned design under one objective kind, worst case over the scenarios.
+
+    Attributes
+    ----------
+    value : float or None
+        None where not computable (decay rate on a track too short for the
+        EN 15461 positions).
+    units : str
+        Units of ``value``.
+    """
+
+    value: float | None
+    units: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverRecord:
+    """How the solve went.
+
+    Attributes
+    ----------
+    iterations : int
+        IPOPT iterations, summed over all starts.
+    seconds : float
+        Wall time of the whole solve (relaxation included), s.
+    ipopt_status : str
+        IPOPT's own return status of the chosen run.
+    relaxation_seconds : float
+        Wall time of the convex relaxation (0 when not used), s.
+    starts : int
+        Number of IPOPT runs (more than one for multistart).
+    nlp_build_seconds : float
+        Wall time spent building the CasADi NLP, s.
+    """
+
+    iterations: int
+    seconds: float
+    ipopt_status: str
+    relaxation_seconds: float
+    starts: int
+    nlp_build_seconds: float
+
+
+def _jsonable(value: Any) -> Any:
+    """Return ``value`` as JSON-ready data, walking records field by field.
+
+    Records (dataclasses) become objects of all their fields except those marked
+    :data:`_NOT_IN_JSON`; a damper is serialised by its own ``to_dict``, so the
+    JSON holds whatever parameters its model has.  Anything else unknown is an
+    error rather than a silently dropped field.
+    """
+    if isinstance(value, Damper):
+        return _jsonable(value.to_dict())
+    if isinstance(value, enum.Enum):
+        return value.value
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        out = {}
+        for f in dataclasses.fields(value):
+            how = f.metadata.get(_JSON)
+            item = getattr(value, f.name)
+            if how == "skip" or (how == "omit-empty" and not item):
+                continue
+            out[f.name] = _jsonable(item)
+        return out
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in value]
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    raise TypeError(f"cannot write a {type(value).__name__} to the solve JSON: {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
 class SolveResult:
     """Result of :func:`solve`; never mutated, never the problem's own objects.
 
@@ -35,59 +203,61 @@ class SolveResult:
         Problem name.
     status : Status
         ``OPTIMAL`` only when IPOPT converged and the damper is feasible.
-    objective : dict
-        ``kind``, ``value`` (tuned design, aggregated over scenarios), ``units``.
-    damper : object
+    objective : ObjectiveRecord
+        Kind, value at the tuned design (aggregated over scenarios), units,
+        band, aggregate and, for a weighted sum, its terms.
+    damper : Damper
         The tuned damper (all parameters, free and fixed).
     natural_frequencies_hz : tuple of float
-        Blocked-rail natural frequencies of the tuned damper in its mounting.
-    start : dict
-        ``source`` ("relaxation", "given", "midpoint", "multistart:<best>"),
-        ``damper`` and ``objective`` of the start.
-    metrics : dict
-        The tuned design under every objective kind (worst case over scenarios),
-        keyed by kind, each ``{"value", "units"}``; None where not computable
-        (decay rate on a track too short for the EN 15461 positions).
-    solver : dict
-        ``iterations``, ``seconds`` (whole solve), ``ipopt_status``,
-        ``relaxation_seconds`` and ``starts`` (for multistart).
+        Blocked-rail natural frequencies of the tuned damper in its mounting,
+        Hz, ascending (one per mass).
+    start : StartRecord
+        Where the solve started, its damper and its objective value.
+    metrics : dict of str to MetricRecord
+        The tuned design under every objective kind (worst case over
+        scenarios), keyed by kind.
+    solver : SolverRecord
+        Iterations, times, IPOPT's status, number of starts.
     bare, before, after : ReceptanceResult
         Receptance of the first scenario at its response points on its full
-        grid: bare track, start design, tuned design.
+        grid: bare track, start design, tuned design (not in the JSON).
     relaxation : object or None
-        The convex relaxation's own result, when it was used.
+        The convex relaxation's own result, when it was used (not in the JSON).
     """
 
     problem: str
     status: Status
-    objective: dict
-    damper: Any
+    objective: ObjectiveRecord
+    damper: Damper
     natural_frequencies_hz: tuple[float, ...]
-    start: dict
-    metrics: dict
-    solver: dict
-    bare: ReceptanceResult
-    before: ReceptanceResult
-    after: ReceptanceResult
-    relaxation: Any = None
+    start: StartRecord
+    metrics: dict[str, MetricRecord]
+    solver: SolverRecord
+    bare: ReceptanceResult = field(metadata=_NOT_IN_JSON)
+    before: ReceptanceResult = field(metadata=_NOT_IN_JSON)
+    after: ReceptanceResult = field(metadata=_NOT_IN_JSON)
+    relaxation: Any = field(default=None, metadata=_NOT_IN_JSON)
+
+    @property
+    def converged(self) -> bool:
+        """True if the solve converged (status optimal or optimal-inaccurate)."""
+        return self.status in SUCCESS
 
     @property
     def success(self) -> bool:
-        """True if the solve converged (optimal or optimal-inaccurate)."""
-        return self.status in SUCCESS
+        """The same as :attr:`converged`."""
+        return self.converged
 
     def to_dict(self) -> dict:
-        """Return the JSON-ready content (see the README for the schema)."""
-        return {
-            "problem": self.problem,
-            "status": self.status.value,
-            "objective": self.objective,
-            "damper": _damper_dict(self.damper),
-            "natural_frequencies_hz": list(self.natural_frequencies_hz),
-            "start": {**self.start, "damper": _damper_dict(self.start["damper"])},
-            "metrics": self.metrics,
-            "solver": self.solver,
-        }
+        """Return the JSON-ready content, every record field included.
+
+        Keys ``problem``, ``status``, ``converged``, ``objective``, ``damper``
+        (the damper's ``to_dict``), ``natural_frequencies_hz``, ``start``,
+        ``metrics`` and ``solver``; see the README for the schema.
+        """
+        data = _jsonable(self)
+        return {"problem": data.pop("problem"), "status": data.pop("status"),
+                "converged": self.converged, **data}
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:
         """Return (and write atomically to ``path``) the result as JSON."""
@@ -96,16 +266,49 @@ class SolveResult:
             write_text_atomic(path, text)
         return text
 
+    def to_csv(self, path: str | os.PathLike | None = None) -> str:
+        """Return (and write atomically to ``path``) the receptances before and after as CSV.
 
-def _damper_dict(damper) -> dict:
-    out = {"model": damper.model,
-           "mounting": getattr(getattr(damper, "mounting", None), "value", None)}
-    for name in ("m1", "m2", "k1", "k2", "eta1", "eta2"):
-        out[name] = getattr(damper, name, None)
-    return out
+        Columns ``frequency_hz,x_m,bare_db,start_db,tuned_db``: the magnitude
+        ``20 log10 |alpha|`` (dB re 1 m/N) of the bare track, the start design
+        and the tuned design, one row per frequency and response point of the
+        first scenario.
+        """
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["frequency_hz", "x_m", "bare_db", "start_db", "tuned_db"])
+        levels = [r.magnitude_db() for r in (self.bare, self.before, self.after)]
+        for i, f in enumerate(self.after.frequency):
+            for j, x in enumerate(self.after.x):
+                writer.writerow([f"{f:.10g}", f"{x:.10g}", *(f"{db[i, j]:.6f}" for db in levels)])
+        text = buf.getvalue()
+        if path is not None:
+            write_text_atomic(path, text)
+        return text
+
+    def plot(self, ax: Any = None, *, band: tuple[float, float] | None = None,
+             title: str = "") -> Any:
+        """Plot bare track, start and tuned design (dB re 1 m/N); return the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw; a new figure is created only when omitted.
+        band : (float, float), optional
+            Band to shade, Hz (default: the objective's band).
+        title : str
+            Axes title (default: the problem name).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn, three lines per response point.
+        """
+        band = tuple(self.objective.band_hz) if band is None else band
+        return draw_tuning(new_axes() if ax is None else ax, self, band=band, title=title)
 
 
-def metrics(spec: TuningSpec, damper) -> dict:
+def metrics(spec: TuningSpec, damper: Damper) -> dict[str, MetricRecord]:
     """Return ``damper`` under every objective kind, worst case over the scenarios."""
     out = {}
     for kind in KINDS:
@@ -113,17 +316,27 @@ def metrics(spec: TuningSpec, damper) -> dict:
             value = spec.value(damper, kind, aggregate="worst")
         except RailtuneError:
             value = None
-        out[kind] = {"value": value, "units": UNITS[kind]}
+        out[kind] = MetricRecord(value=value, units=UNITS[kind])
     return out
 
 
-def _receptance(case: Case, damper, label: str) -> ReceptanceResult:
+def _objective_record(spec: TuningSpec, value: float) -> ObjectiveRecord:
+    objective = spec.objective
+    terms = ()
+    if isinstance(objective, WeightedSum):
+        terms = tuple(TermRecord(weight=w, kind=t.kind, band_hz=tuple(t.band))
+                      for w, t in objective.terms)
+    return ObjectiveRecord(kind=objective.kind, value=value, units=objective.units,
+                           band_hz=tuple(objective.band), aggregate=spec.aggregate, terms=terms)
+
+
+def _receptance(case: Case, damper: Damper | None, label: str) -> ReceptanceResult:
     values = case.with_damper(damper).receptance()
     return ReceptanceResult(frequency=case.frequency, x=np.array(case.response_x),
                             force_x=case.force_x, values=values, label=label)
 
 
-def _starts(spec: TuningSpec) -> tuple[list[tuple[str, Any]], Any]:
+def _starts(spec: TuningSpec) -> tuple[list[tuple[str, Damper]], Any]:
     """Return the named starting dampers and the relaxation result (or None)."""
     how = spec.solver.start
     if how == "given":
@@ -173,8 +386,8 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
         spec = dataclasses.replace(spec, objective=objective)
     if spec is None:
         raise ProblemFileError(
-            f"{problem.source}: nothing to tune: give damper parameters as ranges, e.g. "
-            f"k1 = {{ min = 1e6, max = 300e6 }}, and an [objective]")
+            f"{problem.source}: nothing to tune: give some [damper] parameters as ranges, "
+            f"{{ min = ..., max = ... }} in the parameter's SI unit, and an [objective]")
     clock = time.perf_counter()
     starts, relaxation = _starts(spec)
     relaxation_seconds = time.perf_counter() - clock
@@ -193,30 +406,26 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
         status = Status.OPTIMAL_INACCURATE
     seconds = time.perf_counter() - clock
     source = name if spec.solver.start != "multistart" else f"multistart:{name}"
-    value = spec.value(tuned)
     result = SolveResult(
         problem=problem.name,
         status=status,
-        objective={"kind": spec.objective.kind, "value": value,
-                   **({"terms": [{"weight": w, "kind": t.kind, "band_hz": list(t.band)}
-                                 for w, t in spec.objective.terms]}
-                      if isinstance(spec.objective, WeightedSum) else {}),
-                   "units": spec.objective.units, "band_hz": list(spec.objective.band),
-                   "aggregate": spec.aggregate},
+        objective=_objective_record(spec, spec.value(tuned)),
         damper=tuned,
         natural_frequencies_hz=tuple(float(f) for f in tuned.natural_frequencies()),
-        start={"source": source, "damper": start_damper, "objective": spec.value(start_damper)},
+        start=StartRecord(source=source, damper=start_damper,
+                          objective=spec.value(start_damper)),
         metrics=metrics(spec, tuned),
-        solver={"iterations": int(sum(r[2].iterations for r in runs)), "seconds": seconds,
-                "ipopt_status": run.ipopt_status, "relaxation_seconds": relaxation_seconds,
-                "starts": len(runs), "nlp_build_seconds": nlp.build_seconds},
+        solver=SolverRecord(iterations=int(sum(r[2].iterations for r in runs)), seconds=seconds,
+                            ipopt_status=run.ipopt_status, relaxation_seconds=relaxation_seconds,
+                            starts=len(runs), nlp_build_seconds=nlp.build_seconds),
         bare=_receptance(spec.scenarios[0].case, None, "bare track"),
         before=_receptance(spec.scenarios[0].case, start_damper, f"start ({source})"),
         after=_receptance(spec.scenarios[0].case, tuned, "tuned"),
         relaxation=relaxation,
     )
-    if not result.success:
-        warnings.warn(f"{problem.name}: the solve did not converge ({run.ipopt_status}); the "
-                      f"result is IPOPT's last iterate", ConvergenceWarning, stacklevel=2)
+    if not result.converged:
+        warnings.warn(f"{problem.name}: the solve did not converge (IPOPT status "
+                      f"{run.ipopt_status}); the result is IPOPT's last iterate",
+                      ConvergenceWarning, stacklevel=2)
     return result
 
