@@ -39,7 +39,7 @@ import numpy as np
 import railtune
 from railtune.analysis.bands import band_energy, third_octave_bands
 from railtune.core.errors import RailtuneError
-from railtune.tuning.objectives import KINDS, UNITS, Objective, band_lines
+from railtune.tuning.objectives import KINDS, UNITS, band_lines, objective
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/common.py
 from common import coarsen, machine, output_dir, resolve
@@ -74,7 +74,7 @@ def with_objective(problem, kind: str, start: str | None = None, starts: int = 6
     solver = spec.solver if start is None else dataclasses.replace(spec.solver, start=start,
                                                                    starts=starts)
     return dataclasses.replace(problem, tuning=dataclasses.replace(
-        spec, objective=Objective(kind, spec.objective.band), solver=solver))
+        spec, objective=objective(kind, spec.objective.band), solver=solver))
 
 
 def fingerprint(problem) -> tuple:

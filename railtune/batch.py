@@ -28,7 +28,8 @@ from pathlib import Path
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_text_atomic
-from railtune.tuning.objectives import KINDS, Objective
+from railtune.tuning.objectives import KINDS
+from railtune.tuning.objectives import objective as make_objective
 from railtune.tuning.status import SUCCESS
 
 __all__ = ["SUMMARY_COLUMNS", "BatchReport", "Run", "plan_runs", "run_batch", "run_one"]
@@ -127,7 +128,7 @@ def run_one(run: Run) -> dict:
         if run.objective is not None:
             if problem.tuning is None:
                 raise RailtuneError(f"{run.path}: nothing to tune (no design variables)")
-            objective = Objective(run.objective, problem.tuning.objective.band)
+            objective = make_objective(run.objective, problem.tuning.objective.band)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             record = solve(problem, objective).to_dict()

@@ -15,6 +15,7 @@ from railtune.tuning.relaxation import RelaxationResult, relax
 from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
+from railtune.tuning.status import Status
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "problems" / "tuning" / "tune-d595-peak.toml"
 
@@ -87,7 +88,7 @@ def test_relaxation_is_feasible_passive_and_convex(results, name):
     assert result.is_dcp
     assert result.solver == "CLARABEL"
     assert result.iterations >= 1
-    assert result.statuses and all(s == "optimal" for s in result.statuses)
+    assert result.statuses and all(s is Status.OPTIMAL for s in result.statuses)
     assert result.status == result.statuses[-1]
     assert result.objective == pytest.approx(spec.value(result.damper), rel=1e-12)
     assert result.midpoint_objective == pytest.approx(spec.value(spec.midpoint()), rel=1e-12)

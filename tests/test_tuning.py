@@ -165,11 +165,11 @@ def test_bad_tuning_input(problems_dir, edits, words):
 
 def test_weighted_sum_of_objectives(problems_dir):
     """Python API: a weighted sum composes objective kinds; NLP and numpy agree."""
-    from railtune.tuning.objectives import Objective, WeightedSum
+    from railtune.tuning.objectives import WeightedSum, objective
 
     problem = small(problems_dir, "tune-d595-band-level", sleepers=140, count=60)
-    ws = WeightedSum(((1.0, Objective("band-level", (100.0, 2000.0))),
-                      (2.0, Objective("decay-rate", (447.0, 2239.0)))))
+    ws = WeightedSum(((1.0, objective("band-level", (100.0, 2000.0))),
+                      (2.0, objective("decay-rate", (447.0, 2239.0)))))
     spec = dataclasses.replace(problem.tuning, objective=ws)
     damper = spec.damper({"k1": 60e6, "k2": 20e6})
     nlp = TuningNlp(spec, damper)
@@ -182,4 +182,4 @@ def test_weighted_sum_of_objectives(problems_dir):
     assert result.objective["value"] <= result.start["objective"] + 1e-9
     assert problem.tuning.objective.kind == "band-level"  # the problem is untouched
     with pytest.raises(railtune.RailtuneError, match="weighted-sum terms"):
-        WeightedSum(((1.0, Objective("peak", (100.0, 2000.0))),))
+        WeightedSum(((1.0, objective("peak", (100.0, 2000.0))),))

@@ -1,4 +1,9 @@
-"""Track decay rate per EN 15461 (formula 1) and the EN ISO 3095 limit curve."""
+"""Track decay rate per EN 15461 (formula 1) and the EN ISO 3095 limit curve.
+
+The formula itself, :func:`en15461_decay_rate`, is written once, for numpy arrays
+and CasADi expressions alike: the analysis here, the tuning objective (numeric
+and in the NLP) and the relaxation's convex surrogate all call it.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +11,24 @@ import dataclasses
 import tomllib
 from importlib import resources
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from railtune.analysis.bands import band_energy, third_octave_bands
 from railtune.analysis.results import DecayRateResult
+from railtune.core.complexmath import is_symbolic
 from railtune.core.errors import TrackTooShortError
 from railtune.model.track import Track
 
 __all__ = [
+    "EN15461_CONSTANT",
     "EN15461_POSITIONS",
     "ISO3095_VERTICAL_LIMIT",
+    "decay_length",
     "decay_rate",
     "decay_rate_from_receptance",
+    "en15461_decay_rate",
     "position_weights",
 ]
 
@@ -27,6 +37,11 @@ EN15461_POSITIONS = (
     10, 12, 16, 20, 24, 30, 36, 42, 48, 54, 66,
 )
 """The 29 EN 15461 response positions, in sleeper spacings from the force."""
+
+EN15461_CONSTANT = 4.343
+"""The constant of EN 15461 formula 1, dB: ``10 log10(e)`` = 4.3429... rounded as the
+standard writes it (the decay of ``10 log10 E`` for ``E ~ exp(-x / S)`` is
+``10 log10(e) / S`` dB/m)."""
 
 
 def _load_limit() -> MappingProxyType:
@@ -58,14 +73,50 @@ def position_weights(distances: np.ndarray) -> np.ndarray:
     return dx
 
 
+def decay_length(energy: Any, dx: np.ndarray) -> Any:
+    """Return the EN 15461 decay length ``S = sum_n (E_n / E_0) Delta x_n``, m.
+
+    Parameters
+    ----------
+    energy : ndarray, shape (..., n_position), or CasADi row (1, n_position)
+        Band energies ``E_n`` (mean |alpha|^2 over the band's lines), (m/N)^2, at
+        the positions, the first at the force; numpy arrays may hold several
+        bands along the leading axes.
+    dx : ndarray, shape (n_position,)
+        The lengths ``Delta x_n`` of :func:`position_weights`, m.
+
+    Returns
+    -------
+    ndarray or CasADi expression
+        ``S``, m: shape ``energy.shape[:-1]`` for numpy, 1 x 1 for CasADi.
+    """
+    if is_symbolic(energy):
+        import casadi as ca
+
+        return ca.mtimes(energy / energy[0], ca.DM(dx))
+    return np.sum(energy / energy[..., :1] * dx, axis=-1)
+
+
+def en15461_decay_rate(energy: Any, dx: np.ndarray) -> Any:
+    """Return the track decay rate ``DR = 4.343 / sum_n (E_n / E_0) Delta x_n``, dB/m.
+
+    EN 15461 formula 1, with ``E_n`` the band energy at distance ``x_n`` from
+    the force and ``E_0`` that at the force: ``EN15461_CONSTANT / decay_length``.
+    Numeric (numpy, one value per band along the leading axes) or symbolic
+    (a CasADi row of energies); see :func:`decay_length`.
+    """
+    return EN15461_CONSTANT / decay_length(energy, dx)
+
+
 def decay_rate_from_receptance(
     frequency: np.ndarray, distances: np.ndarray, values: np.ndarray
 ) -> tuple[list, np.ndarray, np.ndarray]:
     """Return bands, decay rates (dB/m) and line counts from transfer receptances.
 
-    ``DR = 4.343 / sum_n (E_n / E_0) Delta x_n`` (EN 15461 formula 1), with
-    ``E_n`` the band energy (mean |alpha|^2 over the lines in the band) at
-    distance ``x_n`` from the force and ``E_0`` that at the force.
+    ``DR = 4.343 / sum_n (E_n / E_0) Delta x_n`` (EN 15461 formula 1,
+    :func:`en15461_decay_rate`), with ``E_n`` the band energy (mean |alpha|^2
+    over the lines in the band) at distance ``x_n`` from the force and ``E_0``
+    that at the force.
 
     Parameters
     ----------
@@ -92,7 +143,7 @@ def decay_rate_from_receptance(
             continue
         energy = band_energy(frequency, values, band)
         bands.append(band)
-        rates.append(4.343 / np.sum(energy / energy[0] * weights))
+        rates.append(en15461_decay_rate(energy, weights))
         lines.append(count)
     return bands, np.array(rates), np.array(lines, dtype=int)
 

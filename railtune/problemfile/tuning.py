@@ -15,6 +15,7 @@ from typing import Any
 from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.problemfile.reader import closest, quote_key
 from railtune.tuning.objectives import KINDS, Objective
+from railtune.tuning.objectives import objective as make_objective
 from railtune.tuning.spec import (
     Constraints,
     DesignVariable,
@@ -72,7 +73,7 @@ def _objective(reader, data: Mapping, problem) -> tuple[Objective, str]:
     aggregate = raw.get("aggregate", "worst")
     if aggregate not in ("worst", "mean"):
         raise reader.fail("[objective] aggregate", aggregate, 'must be "worst" or "mean"')
-    objective = Objective(kind, band)
+    objective = make_objective(kind, band)
     try:
         objective.lines(f)
     except RailtuneError as exc:

@@ -17,31 +17,33 @@ the large mapped expression.
 Scaling
 -------
 IPOPT sees each variable as z in [0, 1] (log for masses and stiffnesses) and
-objectives normalised by their value at the start: the peak through an epigraph
-``|alpha_i|^2 / ref^2 <= tau`` (smooth, no max()), band averages as
-``mean |alpha|^2 / ref^2``, band levels as ``(L - L_start) / 10 dB`` and the
-decay rate as ``-DR / DR_start``.  Several scenarios combine as the worst
-(epigraph over scenarios) or the mean.
+each scenario's objective as the O(1) term its class defines from its value at
+the start (:meth:`~railtune.tuning.objectives.Criterion.nlp_term`): the peak
+through an epigraph ``|alpha_i|^2 / ref^2 <= tau`` (smooth, no max()), band
+averages as ``mean |alpha|^2 / ref^2``, band levels as ``(L - L_start) / 10 dB``,
+the decay rate as ``-DR / DR_start`` and a weighted sum as its merit over the
+start's.  Several scenarios combine as the worst (epigraph over scenarios) or
+the mean.  Each scenario's term is normalised by its own start value (the peak's
+by the largest over the scenarios for the worst case), so the worst case bounds
+the largest *relative* term.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
-from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from railtune.analysis.decay import position_weights
 from railtune.derivatives.symbolic import mapped_receptance, stiffness_rows
 from railtune.tuning.ipopt import run_ipopt
-from railtune.tuning.objectives import Objective, WeightedSum, band_groups
-from railtune.tuning.spec import TuningSpec
+from railtune.tuning.objectives import BandPower, Objective
+from railtune.tuning.spec import Scenario, TuningSpec
 from railtune.tuning.status import Status
 
 __all__ = ["NlpRun", "TuningNlp", "latin_hypercube"]
+
 
 @dataclass(frozen=True)
 class NlpRun:
@@ -54,52 +56,27 @@ class NlpRun:
     seconds: float
 
 
-class _Scenario:
-    """Symbolic power |alpha|^2 of one scenario on the objective's lines."""
-
-    def __init__(self, spec: TuningSpec, scenario, z: ca.MX, physical: dict) -> None:
-        case = scenario.case
-        objective = spec.objective
-        track = case.track
-        idx = objective.lines(case.frequency)
-        self.frequency = case.frequency[idx]
-        self.spacing = track.spacing
-        x0 = case.force_x
-        if objective.needs_decay_positions:
-            response = x0 + objective.response_distances(track.spacing)
-        else:
-            response = np.array(case.response_x)
-        fmap, data = mapped_receptance(track, self.frequency, x0, response)
-        out = fmap(stiffness_rows(track, self.frequency, physical), ca.DM(data))
-        n = response.size
-        re, im = out[:n, :].T, out[n:, :].T  # (n_lines, n_response)
-        self.power = re * re + im * im
+def _power(objective: Objective, scenario: Scenario, physical: dict) -> BandPower:
+    """Return the symbolic ``|alpha|^2`` of ``scenario`` that ``objective`` reads."""
+    case = scenario.case
+    track = case.track
+    f = case.frequency[objective.lines(case.frequency)]
+    response = objective.response_points(case)
+    fmap, data = mapped_receptance(track, f, case.force_x, response)
+    out = fmap(stiffness_rows(track, f, physical), ca.DM(data))
+    n = response.size
+    re, im = out[:n, :].T, out[n:, :].T  # (n_lines, n_response)
+    return BandPower(frequency=f, power=re * re + im * im, spacing=track.spacing)
 
 
-def _reported_value(objective: Objective, scen: _Scenario) -> Any:
-    """Return the objective in its own units (m/N, dB, dB/m) as an expression."""
-    if objective.kind == "peak":
-        return ca.sqrt(ca.mmax(scen.power[objective.lines(scen.frequency).tolist(), :]))
-    value = _smooth_value(objective, scen)
-    return ca.sqrt(value) if objective.kind == "band-average" else value
+def _evaluate(function: ca.Function, z: np.ndarray) -> list[np.ndarray]:
+    """Return every output of ``function`` at ``z`` as a 2-D array."""
+    return [np.array(v) for v in function.call([ca.DM(z)])]
 
 
-def _smooth_value(objective: Objective, scen: _Scenario) -> Any:
-    """Return the objective as a smooth expression of the scenario's power (not peak)."""
-    p = scen.power
-    if objective.kind == "band-average":
-        return ca.sum1(ca.sum2(p)) / p.numel()
-    groups = band_groups(scen.frequency, objective.band)
-    if objective.kind == "band-level":
-        levels = [10 * ca.log10(ca.sum1(ca.sum2(p[g.tolist(), :])) / (g.size * p.shape[1]))
-                  for g in groups]
-        return sum(levels) / len(levels)
-    weights = ca.DM(position_weights(objective.response_distances(scen.spacing)))
-    rates = []
-    for g in groups:
-        energy = ca.sum1(p[g.tolist(), :]) / g.size  # (1, 29)
-        rates.append(4.343 / ca.mtimes(energy / energy[0], weights))
-    return sum(rates) / len(rates)
+def _scalar_or_vector(value: np.ndarray) -> float | np.ndarray:
+    """Return a 1 x 1 output as a float, any other as a 1-D array (column-major)."""
+    return value.item() if value.size == 1 else value.ravel(order="F")
 
 
 class TuningNlp:
@@ -119,65 +96,37 @@ class TuningNlp:
         n = len(spec.variables)
         z = ca.MX.sym("z", n)
         physical = {v.name: v.to_physical(z[i]) for i, v in enumerate(spec.variables)}
-        objective = spec.objective
-        weighted = isinstance(objective, WeightedSum)
-        first = spec if not weighted else dataclasses.replace(
-            spec, objective=objective.terms[0][1])
-        scenarios = [_Scenario(first, s, z, physical) for s in spec.scenarios]
-        self._power = ca.Function("power", [z], [s.power for s in scenarios])
-        ref_powers = self.powers(spec.scaled(reference))
-        worst = spec.aggregate == "worst"
+        criterion = spec.objective
+        samples = [{leaf: _power(leaf, s, physical) for leaf in criterion.leaves}
+                   for s in spec.scenarios]
+        first = criterion.leaves[0]
+        self._power = ca.Function("power", [z], [s[first].power for s in samples])
+        self._values = ca.Function("values", [z], [criterion.measure(s) for s in samples])
+        # each scenario's term, normalised by its value at the reference damper
+        values = [criterion.nlp_value(s) for s in samples]
+        z_ref = spec.scaled(reference)
+        at_ref = _evaluate(ca.Function("ref", [z], values), z_ref)
+        refs = criterion.nlp_references([_scalar_or_vector(v) for v in at_ref],
+                                        spec.aggregate == "worst")
+        terms = [criterion.nlp_term(v, r) for v, r in zip(values, refs, strict=True)]
+        self._terms = ca.Function("terms", [z], terms)
         constraints, lower, upper = [], [], []
+        # the worst case or a largest-of-many objective: epigraph variables (one per
+        # scenario for the mean of epigraphs)
+        self._shared_tau = spec.aggregate == "worst"
         extra = 0
-        if weighted:
-            merits = []
-            for s in spec.scenarios:
-                merit = 0
-                for weight, term in objective.terms:
-                    scen = _Scenario(dataclasses.replace(spec, objective=term), s, z, physical)
-                    value = _reported_value(term, scen)
-                    merit = merit + weight * (-value if term.maximise else value)
-                merits.append(merit)
-            self._values = ca.Function("values", [z], merits)
-            scale = abs(float(self.values(spec.scaled(reference))[0])) or 1.0
-            terms = [m / scale for m in merits]
-        if objective.kind == "peak":
-            refs = [float(np.max(p)) for p in ref_powers]
-            self._peak_scales = [max(refs)] * len(refs) if worst else refs
-            taus = ca.MX.sym("tau", 1 if worst else len(scenarios))
-            for i, s in enumerate(scenarios):
-                tau = taus[0] if worst else taus[i]
-                constraints.append(ca.vec(s.power) / self._peak_scales[i] - tau)
-                lower.append(np.full(s.power.numel(), -np.inf))
-                upper.append(np.zeros(s.power.numel()))
-            f = taus[0] if worst else ca.sum1(taus) / len(scenarios)
+        if criterion.epigraph or (self._shared_tau and len(terms) > 1):
+            taus = ca.MX.sym("tau", 1 if self._shared_tau else len(terms))
+            for i, t in enumerate(terms):
+                tau = taus[0] if self._shared_tau else taus[i]
+                constraints.append(t - tau)
+                lower.append(np.full(t.numel(), -np.inf))
+                upper.append(np.zeros(t.numel()))
+            f = taus[0] if self._shared_tau else ca.sum1(taus) / len(terms)
             x = ca.vertcat(z, taus)
             extra = taus.numel()
-        elif not weighted:
-            values = [_smooth_value(objective, s) for s in scenarios]
-            ref_fn = ca.Function("ref", [z], values)
-            refs = [float(v) for v in (ref_fn(spec.scaled(reference)) if len(values) > 1
-                                       else [ref_fn(spec.scaled(reference))])]
-            if objective.kind == "band-average":
-                terms = [v / r for v, r in zip(values, refs, strict=True)]
-            elif objective.kind == "band-level":
-                terms = [(v - r) / 10 for v, r in zip(values, refs, strict=True)]
-            else:
-                terms = [-v / abs(r) for v, r in zip(values, refs, strict=True)]
-        if objective.kind != "peak":
-            if worst and len(terms) > 1:
-                tau = ca.MX.sym("tau")
-                for t in terms:
-                    constraints.append(t - tau)
-                    lower.append(np.array([-np.inf]))
-                    upper.append(np.array([0.0]))
-                f, x, extra = tau, ca.vertcat(z, tau), 1
-                self._terms = ca.Function("terms", [z], [ca.vertcat(*terms)])
-            else:
-                f, x = sum(terms) / len(terms), z
-        if not weighted:
-            self._values = ca.Function("values", [z], [_reported_value(objective, s)
-                                                        for s in scenarios])
+        else:
+            f, x = sum(terms) / len(terms), z
         self._add_damper_constraints(physical, constraints, lower, upper)
         self.n = n
         self.extra = extra
@@ -209,25 +158,22 @@ class TuningNlp:
             upper.append(np.array([hi / ref if hi is not None else np.inf]))
 
     def powers(self, z: np.ndarray) -> list[np.ndarray]:
-        """Return |alpha|^2 per scenario (lines x points) at scaled variables ``z``."""
-        out = self._power(z)
-        return [np.array(p) for p in (out if isinstance(out, (list, tuple)) else [out])]
+        """Return |alpha|^2 per scenario (lines x points) at scaled variables ``z``.
+
+        Of the first objective a weighted sum reads.
+        """
+        return _evaluate(self._power, z)
 
     def values(self, z: np.ndarray) -> list[float]:
         """Return the objective per scenario, in its units, from the CasADi expressions."""
-        out = self._values(z)
-        return [float(v) for v in (out if isinstance(out, (list, tuple)) else [out])]
+        return [v.item() for v in _evaluate(self._values, z)]
 
     def initial_x(self, z0: np.ndarray) -> np.ndarray:
         """Return the full starting vector: ``z0`` and epigraph variables just feasible."""
         if not self.extra:
             return np.asarray(z0, dtype=float)
-        if self.spec.objective.kind == "peak":
-            ratios = [float(np.max(p)) / s for p, s in zip(self.powers(z0), self._peak_scales,
-                                                           strict=True)]
-            taus = [max(ratios)] if self.extra == 1 else ratios
-        else:
-            taus = [float(np.max(np.array(self._terms(z0))))]
+        largest = [float(np.max(t)) for t in _evaluate(self._terms, z0)]
+        taus = [max(largest)] if self._shared_tau else largest
         return np.concatenate([z0, np.asarray(taus) + 1e-9 + 1e-6 * np.abs(taus)])
 
     def solve(self, z0: np.ndarray, max_iter: int, tol: float, ipopt: dict) -> NlpRun:

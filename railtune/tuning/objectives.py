@@ -1,41 +1,87 @@
-"""Objectives a damper is tuned for, each numerically and as a CasADi expression.
+"""Objectives a damper is tuned for: one class per kind, registered by its problem-file name.
 
-Every objective is evaluated on the problem's frequency lines inside its band:
+Every objective is evaluated on the problem's frequency lines inside its band,
+from the squared receptance magnitudes ``power = |alpha|^2`` ((m/N)^2) at its
+response points:
 
-``peak``
-    max |alpha| over the lines, m/N (in the NLP: a smooth epigraph, never max()).
-``band-average``
-    sqrt(mean |alpha|^2) over the lines, m/N.
-``band-level``
+``peak`` (:class:`Peak`)
+    max |alpha| over the lines and points, m/N.
+``band-average`` (:class:`BandAverage`)
+    sqrt(mean |alpha|^2) over the lines and points, m/N.
+``band-level`` (:class:`BandLevel`)
     mean over the one-third-octave bands inside the band of 10 log10(band
     energy), dB re 1 m/N: every band counts equally, as a noise engineer reads a
     spectrum.
-``decay-rate``
-    mean EN 15461 track decay rate over those bands, dB/m (maximised).
+``decay-rate`` (:class:`DecayRate`)
+    mean EN 15461 track decay rate over those bands, dB/m (maximised), at the 29
+    EN 15461 positions from the force.
 
-An :class:`Objective` knows its name and units, evaluates on numeric
-receptances, and builds its CasADi expression from symbolic ones; weighted sums
-(:class:`WeightedSum`) compose them in the Python API.  The receptances it
-needs are at the problem's response points, or for the decay rate at the 29
-EN 15461 positions from the force.
+The contract (:class:`Objective`)
+---------------------------------
+An objective is a frozen dataclass holding its band, with class attributes
+``kind`` (its key in :data:`OBJECTIVES`), ``units`` and ``maximise``.  It owns
+
+* its value, :meth:`Objective.form`: *one* piece of code that runs on numpy
+  arrays (:meth:`~Objective.value`) and on CasADi expressions
+  (:meth:`~Objective.expression`), written with the small array operations of
+  this module that dispatch on the operand, as the engine's formulas do with
+  :class:`~railtune.core.complexmath.SymComplex`;
+* the lines and response points it reads (:meth:`~Objective.lines`,
+  :meth:`~Objective.response_points`);
+* its NLP normalisation (:meth:`~Criterion.nlp_value`,
+  :meth:`~Criterion.nlp_references`, :meth:`~Criterion.nlp_term`, and
+  ``epigraph`` for a largest-of-many value such as the peak, bounded line by
+  line instead of through a non-smooth max());
+* its convex surrogate for the relaxation (:meth:`~Criterion.surrogate`); a kind
+  without one can still be tuned from a given start.
+
+A new objective is one class and one entry in :data:`OBJECTIVES`; an unknown
+kind fails at :func:`objective`, naming the registered ones.  Objectives compose
+into a :class:`WeightedSum` (``1.0 * level + 2.0 * decay``), which speaks the same
+NLP protocol (both are a :class:`Criterion`).
 """
 
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, ClassVar
 
 import numpy as np
 
 from railtune.analysis.bands import third_octave_bands
-from railtune.analysis.decay import EN15461_POSITIONS, position_weights
+from railtune.analysis.decay import (
+    EN15461_CONSTANT,
+    EN15461_POSITIONS,
+    decay_length,
+    en15461_decay_rate,
+    position_weights,
+)
+from railtune.core.complexmath import is_symbolic
 from railtune.core.errors import RailtuneError
 
-__all__ = ["KINDS", "Objective", "WeightedSum", "band_groups", "band_lines", "objective"]
+__all__ = [
+    "KINDS",
+    "OBJECTIVES",
+    "UNITS",
+    "BandAverage",
+    "BandLevel",
+    "BandPower",
+    "Criterion",
+    "DecayRate",
+    "Objective",
+    "Peak",
+    "ThirdOctaveObjective",
+    "WeightedSum",
+    "band_groups",
+    "band_lines",
+    "objective",
+]
 
-KINDS = ("peak", "band-average", "band-level", "decay-rate")
-UNITS = {"peak": "m/N", "band-average": "m/N", "band-level": "dB re 1 m/N",
-         "decay-rate": "dB/m"}
+_DB = 10.0 / math.log(10.0)  # d(10 log10 E) / d(ln E), dB
 
 
 def band_lines(frequency: np.ndarray, band: tuple[float, float]) -> np.ndarray:
@@ -56,43 +102,269 @@ def band_groups(frequency: np.ndarray, band: tuple[float, float]) -> list[np.nda
     return groups
 
 
-@dataclass(frozen=True)
-class Objective:
-    """One objective kind over a band.
+# -- array operations on numpy arrays and CasADi expressions alike -------------------------
+#
+# The objectives' formulas are written with these, so that the numeric value and the
+# NLP's expression are the same code.  Each keeps the exact operations of its back end
+# (numpy's pairwise mean, CasADi's sum1/sum2), so neither changes by a rounding.
+
+
+def _rows(power: Any, idx: np.ndarray) -> Any:
+    """Return the lines ``idx`` of ``power`` (lines x points); all of them: ``power`` itself."""
+    if idx.size == power.shape[0] and np.array_equal(idx, np.arange(idx.size)):
+        return power
+    return power[idx.tolist(), :] if is_symbolic(power) else power[idx]
+
+
+def _mean(x: Any) -> Any:
+    """Return the mean of every entry of ``x``."""
+    if is_symbolic(x):
+        import casadi as ca
+
+        return ca.sum1(ca.sum2(x)) / x.numel()
+    return np.mean(x)
+
+
+def _line_mean(x: Any) -> Any:
+    """Return the mean over the lines (first axis) of ``x``: one value per point."""
+    if is_symbolic(x):
+        import casadi as ca
+
+        return ca.sum1(x) / x.shape[0]
+    return np.mean(x, axis=0)
+
+
+def _average(values: list) -> Any:
+    """Return the mean of a list of scalars (per-band values)."""
+    if any(is_symbolic(v) for v in values):
+        return sum(values) / len(values)
+    return float(np.mean(values))
+
+
+def _largest(x: Any) -> Any:
+    """Return the largest entry of ``x``."""
+    if is_symbolic(x):
+        import casadi as ca
+
+        return ca.mmax(x)
+    return np.max(x)
+
+
+def _entries(x: Any) -> Any:
+    """Return the entries of ``x`` as one column (column-major, as CasADi's vec)."""
+    if is_symbolic(x):
+        import casadi as ca
+
+        return ca.vec(x)
+    return np.ravel(x, order="F")
+
+
+def _sqrt(x: Any) -> Any:
+    if is_symbolic(x):
+        import casadi as ca
+
+        return ca.sqrt(x)
+    return np.sqrt(x)
+
+
+def _log10(x: Any) -> Any:
+    if is_symbolic(x):
+        import casadi as ca
+
+        return ca.log10(x)
+    return np.log10(x)
+
+
+# -- the contract ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class BandPower:
+    """What an objective reads: ``|alpha|^2`` on its lines at its response points.
 
     Attributes
     ----------
+    frequency : ndarray, shape (n_lines,)
+        The objective's lines, Hz.
+    power : ndarray or CasADi expression, shape (n_lines, n_points)
+        Squared receptance magnitudes, (m/N)^2: numeric, or symbolic in the NLP.
+    spacing : float
+        Sleeper spacing of the track, m.
+    """
+
+    frequency: np.ndarray
+    power: Any
+    spacing: float
+
+
+class Criterion(ABC):
+    """What a tuning optimises: one :class:`Objective` or a :class:`WeightedSum` of them.
+
+    The NLP (:class:`railtune.tuning.nlp.TuningNlp`) and the numeric evaluation
+    (:class:`railtune.tuning.spec.TuningSpec`) speak only this protocol.  Per
+    scenario the NLP minimises the normalised term ``nlp_term(nlp_value,
+    reference)``, the references coming from ``nlp_references`` of the values
+    at the reference (start) damper; for an ``epigraph`` criterion the term is a
+    vector whose largest entry is bounded by an epigraph variable (no max()).
+
+    Class attributes
+    ----------------
     kind : str
-        One of :data:`KINDS`.
+        Name (the problem-file ``kind`` of a registered objective).
+    units : str
+        Units of the value.
+    maximise : bool
+        True if larger values are better (the merit is then the negated value).
+    epigraph : bool
+        True if the value is the largest of several smooth terms.
+    """
+
+    kind: ClassVar[str]
+    units: ClassVar[str]
+    maximise: ClassVar[bool] = False
+    epigraph: ClassVar[bool] = False
+
+    @property
+    @abstractmethod
+    def leaves(self) -> tuple[Objective, ...]:
+        """The objectives whose receptances the criterion reads."""
+
+    @abstractmethod
+    def lines(self, frequency: np.ndarray) -> np.ndarray:
+        """Return the indices of the grid lines the criterion uses (error if none)."""
+
+    @abstractmethod
+    def measure(self, samples: Mapping[Objective, BandPower]) -> Any:
+        """Return the value, in :attr:`units`, from each leaf's power (numeric or CasADi)."""
+
+    @abstractmethod
+    def to_dict(self) -> dict:
+        """Return a JSON-ready description."""
+
+    # -- direction and scenarios -----------------------------------------------------------
+
+    def merit(self, value: Any) -> Any:
+        """Return the merit to minimise: the value, negated if it is maximised."""
+        return -value if self.maximise else value
+
+    def aggregate(self, values: Sequence[float], how: str) -> float:
+        """Return per-scenario values combined as ``"worst"`` or ``"mean"``."""
+        if how == "mean":
+            return float(np.mean(values))
+        return float(min(values) if self.maximise else max(values))
+
+    # -- the NLP ---------------------------------------------------------------------------
+
+    def nlp_value(self, samples: Mapping[Objective, BandPower]) -> Any:
+        """Return the smooth expression the NLP normalises (default: the value itself)."""
+        return self.measure(samples)
+
+    def nlp_references(self, values: list, worst: bool) -> list[float]:
+        """Return each scenario's reference from its :meth:`nlp_value` at the start.
+
+        ``values`` holds, per scenario, that value at the reference damper: a
+        float, or a 1-D array for a vector-valued (epigraph) criterion.
+        ``worst`` is True when the scenarios combine as the worst case.
+        """
+        return [float(v) for v in values]
+
+    def nlp_term(self, value: Any, reference: float) -> Any:
+        """Return the O(1) term the NLP minimises: ``merit / |reference|``."""
+        return self.merit(value) / abs(reference)
+
+    # -- the relaxation --------------------------------------------------------------------
+
+    def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
+        """Return the convex surrogate of ``(merit - offset) / merit_unit`` and its constraints.
+
+        Parameters
+        ----------
+        lin : railtune.tuning.relaxation.linearise.Linearisation
+            One scenario's receptance, linear in the grid weights, scaled by
+            ``1 / scale``.
+        w : cvxpy.Variable
+            Grid weights (modal masses), kg.
+        scale : float
+            Receptance scale of ``lin``, m/N.
+        offset : float
+            Merit subtracted (the current merit), so that the model's numbers are small.
+
+        Raises
+        ------
+        RailtuneError
+            If the criterion has no convex surrogate (the default).
+        """
+        raise RailtuneError(
+            f"the {self.kind!r} objective has no convex surrogate for the relaxation; "
+            f'start the NLP from the given values ([solver] start = "given")')
+
+    def merit_unit(self, scale: float) -> float:
+        """Merit units per unit of :meth:`surrogate` for the receptance scale ``scale`` (m/N)."""
+        return 1.0
+
+    # -- composition -----------------------------------------------------------------------
+
+    def __mul__(self, weight: float) -> WeightedSum:
+        return WeightedSum(tuple((weight * w, t) for w, t in _terms(self)))
+
+    __rmul__ = __mul__
+
+    def __add__(self, other: Criterion) -> WeightedSum:
+        if not isinstance(other, Criterion):
+            return NotImplemented
+        return WeightedSum(_terms(self) + _terms(other))
+
+
+def _terms(criterion: Criterion) -> tuple[tuple[float, Objective], ...]:
+    return criterion.terms if isinstance(criterion, WeightedSum) else ((1.0, criterion),)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Objective(Criterion):
+    """One objective over a band (a registered kind).
+
+    Subclasses set the class attributes ``kind``, ``units`` (and ``maximise``,
+    ``epigraph`` where they hold), implement :meth:`form`, and override the NLP
+    and relaxation hooks where the defaults do not fit.
+
+    Attributes
+    ----------
     band : (float, float)
         Frequency band, Hz.
     """
 
-    kind: str
     band: tuple[float, float]
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise RailtuneError(f"objective kind must be one of {KINDS}, got {self.kind!r}")
+        try:
+            lo, hi = (float(b) for b in self.band)
+        except (TypeError, ValueError):
+            raise RailtuneError(
+                f"the {self.kind!r} objective's band must be (f_low, f_high) in Hz, "
+                f"got {self.band!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise RailtuneError(f"the {self.kind!r} objective's band must have 0 < f_low < "
+                                f"f_high (Hz), got {self.band!r}")
+        object.__setattr__(self, "band", (lo, hi))
+
+    @abstractmethod
+    def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
+        """Return the value from ``power = |alpha|^2`` (numpy or CasADi, same code).
+
+        Parameters
+        ----------
+        frequency : ndarray, shape (n_frequency,)
+            The lines of ``power``, Hz (the objective picks its own).
+        power : ndarray or CasADi expression, shape (n_frequency, n_points)
+            ``|alpha|^2`` at :meth:`response_points`, (m/N)^2.
+        spacing : float
+            Sleeper spacing, m.
+        """
 
     @property
-    def units(self) -> str:
-        """Units of the value."""
-        return UNITS[self.kind]
-
-    @property
-    def maximise(self) -> bool:
-        """True for the decay rate, which is maximised."""
-        return self.kind == "decay-rate"
-
-    @property
-    def needs_decay_positions(self) -> bool:
-        """True if the objective needs the 29 EN 15461 transfer receptances."""
-        return self.kind == "decay-rate"
-
-    def response_distances(self, spacing: float) -> np.ndarray:
-        """Distances from the force of the decay-rate positions, m."""
-        return np.array(EN15461_POSITIONS, dtype=float) * spacing
+    def leaves(self) -> tuple[Objective, ...]:
+        """Just the objective itself."""
+        return (self,)
 
     def lines(self, frequency: np.ndarray) -> np.ndarray:
         """Return the indices of the grid lines the objective uses."""
@@ -102,56 +374,307 @@ class Objective:
                 f"the objective band {self.band[0]:g}-{self.band[1]:g} Hz holds no frequency "
                 f"line of the grid {frequency[0]:g}-{frequency[-1]:g} Hz"
             )
-        if self.kind in ("band-level", "decay-rate") and not band_groups(frequency, self.band):
+        return idx
+
+    @property
+    def needs_decay_positions(self) -> bool:
+        """True if the objective reads the 29 EN 15461 positions, not the response points."""
+        return False
+
+    def response_points(self, case) -> np.ndarray:
+        """Return the positions (m) the receptances are read at: the case's response points."""
+        return np.array(case.response_x, dtype=float)
+
+    def value(self, frequency: np.ndarray, power: np.ndarray, spacing: float) -> float:
+        """Return the value from numeric ``power = |alpha|^2``; see :meth:`form`."""
+        return float(self.form(frequency, power, spacing))
+
+    def expression(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
+        """Return the value as a CasADi expression of symbolic ``power``; see :meth:`form`."""
+        return self.form(frequency, power, spacing)
+
+    def evaluate(self, frequency: np.ndarray, alpha: np.ndarray, spacing: float) -> float:
+        """Return the value from numeric receptances ``alpha`` (m/N), complex."""
+        return self.value(frequency, np.abs(alpha) ** 2, spacing)
+
+    def measure(self, samples: Mapping[Objective, BandPower]) -> Any:
+        """Return :meth:`form` of this objective's own sample."""
+        s = samples[self]
+        return self.form(s.frequency, s.power, s.spacing)
+
+    def describe(self) -> str:
+        """Return a one-line description: kind, band, units and direction."""
+        return (f"{self.kind} over {self.band[0]:g}-{self.band[1]:g} Hz ({self.units}, "
+                f"{'maximised' if self.maximise else 'minimised'})")
+
+    def to_dict(self) -> dict:
+        """Return ``kind``, ``units``, ``band_hz`` and ``maximise``."""
+        return {"kind": self.kind, "units": self.units, "band_hz": list(self.band),
+                "maximise": self.maximise}
+
+
+@dataclass(frozen=True, kw_only=True)
+class ThirdOctaveObjective(Objective):
+    """An objective built from one-third-octave bands: it needs at least one with lines."""
+
+    def groups(self, frequency: np.ndarray) -> list[np.ndarray]:
+        """Return the line indices of each one-third-octave band in the objective band."""
+        return band_groups(frequency, self.band)
+
+    def lines(self, frequency: np.ndarray) -> np.ndarray:
+        """Return the objective's lines; error if no one-third-octave band has lines."""
+        idx = super().lines(frequency)
+        if not self.groups(frequency):
             raise RailtuneError(
                 f"the objective band {self.band[0]:g}-{self.band[1]:g} Hz holds no "
                 f"one-third-octave band with frequency lines"
             )
         return idx
 
-    # -- numeric ------------------------------------------------------------------------
 
-    def evaluate(self, frequency: np.ndarray, alpha: np.ndarray, spacing: float) -> float:
-        """Return the objective's value from numeric receptances.
+# -- the registered kinds ----------------------------------------------------------------------
 
-        Parameters
-        ----------
-        frequency : ndarray, shape (n_frequency,)
-            The lines of ``alpha``, Hz.
-        alpha : ndarray of complex, shape (n_frequency, n_response)
-            Receptances, m/N: at the response points, or for ``decay-rate`` at the
-            29 EN 15461 positions (first column at the force).
-        spacing : float
-            Sleeper spacing, m (for the decay-rate weights).
-        """
-        return self.evaluate_power(frequency, np.abs(alpha) ** 2, spacing)
 
-    def evaluate_power(self, frequency: np.ndarray, power: np.ndarray, spacing: float) -> float:
-        """Return the objective's value from ``power = |alpha|^2`` ((m/N)^2)."""
-        idx = self.lines(frequency)
-        if self.kind == "peak":
-            return math.sqrt(float(np.max(power[idx])))
-        if self.kind == "band-average":
-            return math.sqrt(float(np.mean(power[idx])))
-        groups = band_groups(frequency, self.band)
-        if self.kind == "band-level":
-            return float(np.mean([10 * np.log10(np.mean(power[g])) for g in groups]))
-        weights = position_weights(self.response_distances(spacing))
-        rates = []
-        for g in groups:
-            energy = np.mean(power[g], axis=0)
-            rates.append(4.343 / float(np.sum(energy / energy[0] * weights)))
-        return float(np.mean(rates))
+@dataclass(frozen=True, kw_only=True)
+class Peak(Objective):
+    """The largest receptance magnitude ``max_i |alpha_i|`` over the lines and points, m/N.
+
+    In the NLP an epigraph: ``|alpha_i|^2 / p_ref <= tau`` for every line and
+    point (smooth, no max()), with ``p_ref`` the largest reference ``|alpha|^2``
+    (over all scenarios for the worst case, so that one ``tau`` bounds them all).
+    Its surrogate, max |alpha| of the linearised receptance as second-order
+    cones (complex numbers as 2-vectors), is exact on the linearised model.
+    """
+
+    kind: ClassVar[str] = "peak"
+    units: ClassVar[str] = "m/N"
+    epigraph: ClassVar[bool] = True
+
+    def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
+        """Return ``sqrt(max |alpha|^2)``, m/N."""
+        return _sqrt(_largest(_rows(power, self.lines(frequency))))
+
+    def nlp_value(self, samples: Mapping[Objective, BandPower]) -> Any:
+        """Return every line's and point's ``|alpha|^2`` as one column, (m/N)^2."""
+        s = samples[self]
+        return _entries(_rows(s.power, self.lines(s.frequency)))
+
+    def nlp_references(self, values: list, worst: bool) -> list[float]:
+        """Return the largest reference ``|alpha|^2`` per scenario (the overall one if worst)."""
+        refs = [float(np.max(v)) for v in values]
+        return [max(refs)] * len(refs) if worst else refs
+
+    def nlp_term(self, value: Any, reference: float) -> Any:
+        """Return ``|alpha_i|^2 / p_ref``, one entry per line and point."""
+        return value / reference
+
+    def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
+        """Return ``t - offset / scale`` with ``|alpha_i| / scale <= t`` (cones), scale m/N."""
+        import cvxpy as cp
+
+        re, im = lin.parts(w)
+        t = cp.Variable()
+        return t - offset / scale, [cp.norm(cp.vstack([re, im]), 2, axis=0) <= t]
+
+    def merit_unit(self, scale: float) -> float:
+        """Return ``scale``: the surrogate is in units of the receptance scale, m/N."""
+        return scale
+
+
+@dataclass(frozen=True, kw_only=True)
+class BandAverage(Objective):
+    """The root mean square ``sqrt(mean |alpha|^2)`` over the lines and points, m/N.
+
+    The NLP normalises the mean square itself, ``mean |alpha|^2 / mean
+    |alpha_ref|^2``; the surrogate, the Euclidean norm of the linearised
+    receptances, is exact on the linearised model.
+    """
+
+    kind: ClassVar[str] = "band-average"
+    units: ClassVar[str] = "m/N"
+
+    def mean_power(self, frequency: np.ndarray, power: Any) -> Any:
+        """Return ``mean |alpha|^2`` over the objective's lines and the points, (m/N)^2."""
+        return _mean(_rows(power, self.lines(frequency)))
+
+    def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
+        """Return ``sqrt(mean |alpha|^2)``, m/N."""
+        return _sqrt(self.mean_power(frequency, power))
+
+    def nlp_value(self, samples: Mapping[Objective, BandPower]) -> Any:
+        """Return the mean square ``mean |alpha|^2``, (m/N)^2 (smooth, no sqrt)."""
+        s = samples[self]
+        return self.mean_power(s.frequency, s.power)
+
+    def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
+        """Return ``sqrt(mean |alpha|^2) / scale - offset / scale``: a norm, exact."""
+        import cvxpy as cp
+
+        n_lines, n_points = lin.alpha.shape
+        rows = np.arange(n_lines * n_points)
+        r = lin.energy_factor(rows, np.full(rows.size, 1.0 / rows.size))
+        return cp.norm(r[:, :-1] @ w + r[:, -1], 2) - offset / scale, []
+
+    def merit_unit(self, scale: float) -> float:
+        """Return ``scale``: the surrogate is in units of the receptance scale, m/N."""
+        return scale
+
+
+@dataclass(frozen=True, kw_only=True)
+class BandLevel(ThirdOctaveObjective):
+    """The mean one-third-octave band level ``mean_b 10 log10 E_b``, dB re 1 m/N.
+
+    ``E_b`` is the band energy, the mean of ``|alpha|^2`` over the band's lines
+    and the points.  The NLP minimises ``(L - L_ref) / 10 dB`` (a level has no
+    natural scale to divide by).  The surrogate majorises each logarithm by its
+    tangent, ``10 log10 E <= 10 log10 E_0 + 4.343 (E - E_0) / E_0``: an upper
+    bound on the linearised level, tight at the current point.
+    """
+
+    kind: ClassVar[str] = "band-level"
+    units: ClassVar[str] = "dB re 1 m/N"
+
+    def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
+        """Return ``mean_b 10 log10(mean |alpha|^2 over band b)``, dB re 1 m/N."""
+        return _average([10 * _log10(_mean(_rows(power, g))) for g in self.groups(frequency)])
+
+    def nlp_term(self, value: Any, reference: float) -> Any:
+        """Return ``(L - L_ref) / 10 dB``."""
+        return (value - reference) / 10
+
+    def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
+        """Return ``mean_b [L_b0 + 4.343 (E_b / E_b0 - 1)] - offset``, dB."""
+        import cvxpy as cp
+
+        n_points = lin.alpha.shape[1]
+        groups = self.groups(lin.frequency)
+        power = np.abs(lin.alpha / scale) ** 2
+        # the rows of band b scaled by 1 / sqrt(E_b0): the tangent is a sum of squares
+        e0 = np.array([np.mean(power[g]) for g in groups])
+        r = np.vstack([lin.energy_factor(lin.rows_at(g),
+                                         np.full(g.size * n_points, 1.0 / (g.size * n_points * e)))
+                       for g, e in zip(groups, e0, strict=True)])
+        level0 = float(np.mean(10 * np.log10(e0 * scale**2)))
+        return (level0 - _DB + _DB / len(groups) * cp.sum_squares(r[:, :-1] @ w + r[:, -1])
+                - offset), []
+
+
+@dataclass(frozen=True, kw_only=True)
+class DecayRate(ThirdOctaveObjective):
+    """The mean EN 15461 track decay rate over the one-third-octave bands, dB/m (maximised).
+
+    Per band ``DR_b = 4.343 / sum_n (E_n / E_0) Delta x_n``
+    (:func:`railtune.analysis.decay.en15461_decay_rate`, the one copy of the
+    formula), at the 29 EN 15461 positions from the force.  The NLP minimises
+    ``-DR / DR_ref``.  The surrogate: the band energy at the force is convex in
+    the weights, so it is bounded below by its tangent ``L_0(w) <= E_0(w)``;
+    then ``S <= sum_n dx_n E_n / L_0`` is a quadratic over a linear function
+    (convex), and ``-4.343 / S`` is majorised by its tangent in ``S``.  The
+    model minimises this upper bound on ``-DR`` (maximises a lower bound on the
+    linearised decay rate), tight at the current point.
+    """
+
+    kind: ClassVar[str] = "decay-rate"
+    units: ClassVar[str] = "dB/m"
+    maximise: ClassVar[bool] = True
+
+    @property
+    def needs_decay_positions(self) -> bool:
+        """True: the decay rate reads the 29 EN 15461 positions."""
+        return True
+
+    def response_distances(self, spacing: float) -> np.ndarray:
+        """Distances from the force of the EN 15461 positions, m."""
+        return np.array(EN15461_POSITIONS, dtype=float) * spacing
+
+    def response_points(self, case) -> np.ndarray:
+        """Return the 29 EN 15461 positions from the case's force, m."""
+        return case.force_x + self.response_distances(case.track.spacing)
+
+    def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
+        """Return the mean over the bands of the EN 15461 decay rate, dB/m."""
+        dx = position_weights(self.response_distances(spacing))
+        return _average([en15461_decay_rate(_line_mean(_rows(power, g)), dx)
+                         for g in self.groups(frequency)])
+
+    def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
+        """Return the tangent upper bound on ``-mean_b DR_b`` minus ``offset``, dB/m."""
+        import cvxpy as cp
+
+        n_points = lin.alpha.shape[1]
+        groups = self.groups(lin.frequency)
+        power = np.abs(lin.alpha / scale) ** 2
+        # each band normalised by its current force-point energy E_0 and decay length
+        # S_0, so that every cone holds O(1) numbers
+        dx = position_weights(self.response_distances(lin.spacing))
+        energy0 = np.array([np.mean(power[g], axis=0) for g in groups])  # (n_bands, n_points)
+        s0 = decay_length(energy0, dx)  # m
+        rate0 = EN15461_CONSTANT / s0
+        r = np.vstack([lin.energy_factor(lin.rows_at(g), np.tile(dx, g.size) / (g.size * e[0] * s))
+                       for g, e, s in zip(groups, energy0, s0, strict=True)])
+        numerator = cp.reshape(r[:, :-1] @ w + r[:, -1], (w.size + 1, len(groups)), order="F")
+        # |a|^2 >= 2 Re(conj(c) a) - |c|^2 at the force (c the current receptance): a
+        # linear lower bound on each band's energy there, here divided by E_0
+        slope, const = [], []
+        for g, e in zip(groups, energy0, strict=True):
+            force = g * n_points
+            c = np.conj(lin.alpha[g, 0] / scale)
+            slope.append(2 * np.real(c @ lin.a[force]) / (g.size * e[0]))
+            const.append(2 * np.real(c @ lin.b[force]) / (g.size * e[0]) - 1)
+        tangent = np.array(slope) @ w + np.array(const)
+        length = cp.Variable(len(groups))  # S_b / S_0 >= (sum_n dx_n E_n / S_0) / tangent
+        cones = cp.SOC(tangent + length,
+                       cp.vstack([2 * numerator,
+                                  cp.reshape(tangent - length, (1, len(groups)), order="F")]),
+                       axis=0)
+        value = cp.sum(cp.multiply(rate0, length) - 2 * rate0) / len(groups)
+        return value - offset, [cones, tangent >= 0.05]
+
+
+OBJECTIVES: Mapping[str, type[Objective]] = MappingProxyType({
+    cls.kind: cls for cls in (Peak, BandAverage, BandLevel, DecayRate)
+})
+"""The objectives by problem-file ``kind``: a new objective is one class and one entry here."""
+
+KINDS: tuple[str, ...] = tuple(OBJECTIVES)
+"""The registered objective kinds, in order."""
+
+UNITS: Mapping[str, str] = MappingProxyType({k: c.units for k, c in OBJECTIVES.items()})
+"""Units of each registered kind's value."""
+
+
+def objective(kind: str, band: tuple[float, float]) -> Objective:
+    """Return the objective registered as ``kind`` over ``band`` (Hz).
+
+    Raises
+    ------
+    RailtuneError
+        If ``kind`` is not in :data:`OBJECTIVES` (the message names the registered kinds).
+    """
+    try:
+        cls = OBJECTIVES[kind]
+    except (KeyError, TypeError):
+        raise RailtuneError(f"unknown objective kind {kind!r}; the registered kinds are "
+                            f"{', '.join(repr(k) for k in OBJECTIVES)}") from None
+    return cls(band=band)
+
+
+# -- composition -------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
-class WeightedSum:
-    """A weighted sum of objectives, to minimise: ``sum_i w_i * merit_i`` (Python API).
+class WeightedSum(Criterion):
+    """A weighted sum of objectives, to minimise: ``sum_i w_i * merit_i``.
 
-    ``merit_i`` is each term's value in its own units, negated for the decay
-    rate (which is maximised), so ``WeightedSum(((1.0, band_level), (0.5, decay)))``
-    trades 1 dB of band level against 2 dB/m of decay rate.  The weights carry
-    the units; the peak, an epigraph in the NLP, cannot be a term.
+    ``merit_i`` is each term's value in its own units, negated where it is
+    maximised (the decay rate), so ``WeightedSum(((1.0, level), (0.5, decay)))``
+    (or ``1.0 * level + 0.5 * decay``) trades 1 dB of band level against 2 dB/m
+    of decay rate.  The weights carry the units.  The NLP divides the merit by
+    its magnitude at the start (first scenario).  Terms must be smooth: an
+    epigraph objective (the peak) bounds many values at once and is no single
+    expression to add.  There is no convex surrogate of a sum of terms on
+    different lines and points; :func:`railtune.tuning.solve.solve` starts from
+    the relaxation of the heaviest term.
 
     Attributes
     ----------
@@ -161,32 +684,60 @@ class WeightedSum:
 
     terms: tuple[tuple[float, Objective], ...]
 
+    kind: ClassVar[str] = "weighted-sum"
+    units: ClassVar[str] = "weighted merit"
+
     def __post_init__(self) -> None:
         if not self.terms:
             raise RailtuneError("a weighted sum needs at least one (weight, objective) term")
+        smooth = [k for k, c in OBJECTIVES.items() if not c.epigraph]
         for weight, term in self.terms:
-            if not isinstance(term, Objective) or term.kind == "peak":
+            if not isinstance(term, Objective) or term.epigraph:
                 raise RailtuneError(
-                    f"weighted-sum terms must be band-average, band-level or decay-rate "
-                    f"objectives, got {term!r}")
-            if not math.isfinite(weight) or weight <= 0:
+                    f"weighted-sum terms must be smooth objectives (registered: "
+                    f"{', '.join(smooth)}), got {term!r}; an epigraph objective such as the "
+                    f"peak cannot be a term")
+            if not isinstance(weight, (int, float)) or not math.isfinite(weight) or weight <= 0:
                 raise RailtuneError(f"weights must be finite and > 0, got {weight!r}")
 
-    kind = "weighted-sum"
-    units = "weighted merit"
-    maximise = False
-    needs_decay_positions = False
+    @property
+    def needs_decay_positions(self) -> bool:
+        """False: each term reads its own points."""
+        return False
 
     @property
     def band(self) -> tuple[float, float]:
         """The span of the terms' bands, Hz."""
         return (min(t.band[0] for _, t in self.terms), max(t.band[1] for _, t in self.terms))
 
+    @property
+    def leaves(self) -> tuple[Objective, ...]:
+        """The distinct term objectives, in order."""
+        return tuple(dict.fromkeys(t for _, t in self.terms))
+
     def lines(self, frequency: np.ndarray) -> np.ndarray:
         """Check every term has lines; return the union of their lines."""
         return np.unique(np.concatenate([t.lines(frequency) for _, t in self.terms]))
 
+    def measure(self, samples: Mapping[Objective, BandPower]) -> Any:
+        """Return ``sum_i w_i merit_i`` (numeric or CasADi)."""
+        return sum(weight * term.merit(term.measure(samples)) for weight, term in self.terms)
 
-def objective(kind: str, band: tuple[float, float]) -> Objective:
-    """Return the objective ``kind`` over ``band`` (Hz)."""
-    return Objective(kind, (float(band[0]), float(band[1])))
+    def nlp_references(self, values: list, worst: bool) -> list[float]:
+        """Return the magnitude of the first scenario's merit (1 if zero) for every scenario."""
+        return [abs(float(values[0])) or 1.0] * len(values)
+
+    def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
+        """Raise: a weighted sum has no convex surrogate (relax one of its terms)."""
+        raise RailtuneError(
+            "a weighted sum has no convex surrogate: relax one of its terms (solve() starts "
+            "from the relaxation of the heaviest)")
+
+    def describe(self) -> str:
+        """Return a one-line description of the terms."""
+        return " + ".join(f"{w:g} x {t.describe()}" for w, t in self.terms)
+
+    def to_dict(self) -> dict:
+        """Return ``kind``, ``units``, ``band_hz`` and the ``terms`` with their weights."""
+        return {"kind": self.kind, "units": self.units, "band_hz": list(self.band),
+                "terms": [{"weight": w, **t.to_dict()} for w, t in self.terms]}

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import RailtuneError, TrackTooShortError
 from railtune.model.case import Case
-from railtune.tuning.objectives import Objective, WeightedSum
+from railtune.tuning.objectives import BandPower, Criterion, Objective, WeightedSum, objective
 
 __all__ = [
     "Constraints",
@@ -182,8 +182,8 @@ class TuningSpec:
     variables : tuple of DesignVariable
         Free damper parameters.
     objective : Objective or WeightedSum
-        What is minimised (or, for the decay rate, maximised); a weighted sum
-        of objectives from the Python API.
+        What is minimised (or maximised, as the decay rate); a weighted sum of
+        objectives from the Python API.
     aggregate : {"worst", "mean"}
         How scenarios combine.
     scenarios : tuple of Scenario
@@ -193,7 +193,7 @@ class TuningSpec:
     """
 
     variables: tuple[DesignVariable, ...]
-    objective: Objective
+    objective: Objective | WeightedSum
     aggregate: str
     scenarios: tuple[Scenario, ...]
     constraints: Constraints
@@ -231,63 +231,75 @@ class TuningSpec:
 
     def scenario_receptance(self, scenario: Scenario, damper, kind: str | None = None
                             ) -> tuple[np.ndarray, np.ndarray]:
-        """Return the band's lines (Hz) and the receptances an objective needs.
+        """Return the band's lines (Hz) and the receptances (m/N) an objective reads.
 
-        For ``decay-rate`` the columns are the 29 EN 15461 positions from the
-        force, otherwise the scenario's response points.
+        The columns are the objective's response points
+        (:meth:`~railtune.tuning.objectives.Objective.response_points`): the
+        scenario's, or for ``decay-rate`` the 29 EN 15461 positions from the force.
+
+        Raises
+        ------
+        RailtuneError
+            For a weighted sum, which reads each term's own receptances.
+        TrackTooShortError
+            If the points run past the end of a finite track.
         """
-        case = scenario.case
         objective = self._objective(kind)
+        if objective.leaves != (objective,):
+            raise RailtuneError(
+                f"a {objective.kind} has no single receptance (nor a convex surrogate): "
+                f"evaluate or relax one of its terms")
+        return self._receptance(scenario, damper, objective)
+
+    def _receptance(self, scenario: Scenario, damper, objective: Objective
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        case = scenario.case
         track = dataclasses.replace(case.track, damper=damper)
-        idx = objective.lines(case.frequency)
-        f = case.frequency[idx]
-        x0 = case.force_x
-        if objective.needs_decay_positions:
-            response = x0 + objective.response_distances(track.spacing)
-            if not track.infinite and response[-1] > track.length * (1 + 1e-12):
-                raise RailtuneError(
-                    f"scenario {scenario.name!r}: the track is too short for the EN 15461 "
-                    f"positions (66 spacings past the force)")
-        else:
-            response = np.array(case.response_x)
-        return f, track.receptance(f, x0, response)
+        f = case.frequency[objective.lines(case.frequency)]
+        response = objective.response_points(case)
+        if not track.infinite and response.max() > track.length * (1 + 1e-12):
+            raise TrackTooShortError(
+                f"scenario {scenario.name!r}: the track is too short for the {objective.kind} "
+                f"objective: its response points run to x = {response.max():g} m, past the "
+                f"last sleeper at {track.length:g} m; add sleepers")
+        return f, track.receptance(f, case.force_x, response)
+
+    def _samples(self, scenario: Scenario, damper, criterion: Criterion
+                 ) -> dict[Objective, BandPower]:
+        """Return ``|alpha|^2`` of ``damper`` on ``scenario`` for each objective read."""
+        out = {}
+        for leaf in criterion.leaves:
+            f, alpha = self._receptance(scenario, damper, leaf)
+            out[leaf] = BandPower(frequency=f, power=np.abs(alpha) ** 2,
+                                  spacing=scenario.case.track.spacing)
+        return out
 
     def scenario_value(self, scenario: Scenario, damper, kind: str | None = None) -> float:
         """Return the objective value of ``damper`` on one scenario (objective units)."""
-        f, alpha = self.scenario_receptance(scenario, damper, kind)
-        return self._objective(kind).evaluate(f, alpha, scenario.case.track.spacing)
+        criterion = self._objective(kind)
+        return float(criterion.measure(self._samples(scenario, damper, criterion)))
 
     def value(self, damper, kind: str | None = None, aggregate: str | None = None) -> float:
         """Return the objective of ``damper`` aggregated over the scenarios.
 
-        ``worst`` is the largest value (the smallest decay rate); ``mean`` the mean.
-        A weighted sum is aggregated as the merit it is.
+        ``worst`` is the largest value (the smallest where the objective is
+        maximised, as the decay rate); ``mean`` the mean.  A weighted sum is
+        aggregated as the merit it is.  ``kind`` evaluates another registered
+        objective over the same band instead.
         """
-        if kind is None and isinstance(self.objective, WeightedSum):
-            values = [sum(w * self._signed(t, s, damper) for w, t in self.objective.terms)
-                      for s in self.scenarios]
-            if (aggregate or self.aggregate) == "mean":
-                return float(np.mean(values))
-            return float(max(values))
-        objective = self._objective(kind)
+        criterion = self._objective(kind)
         values = [self.scenario_value(s, damper, kind) for s in self.scenarios]
-        if (aggregate or self.aggregate) == "mean":
-            return float(np.mean(values))
-        return float(min(values) if objective.maximise else max(values))
-
-    def _signed(self, term: Objective, scenario: Scenario, damper) -> float:
-        value = dataclasses.replace(self, objective=term).scenario_value(scenario, damper)
-        return -value if term.maximise else value
+        return criterion.aggregate(values, aggregate or self.aggregate)
 
     def merit(self, damper, kind: str | None = None) -> float:
-        """Return the value to minimise: the objective, negated for the decay rate."""
-        value = self.value(damper, kind)
-        return -value if self._objective(kind).maximise else value
+        """Return the value to minimise: the objective, negated where it is maximised."""
+        return self._objective(kind).merit(self.value(damper, kind))
 
-    def _objective(self, kind: str | None) -> Objective:
+    def _objective(self, kind: str | None) -> Criterion:
+        """Return the spec's own criterion, or the registered ``kind`` over its band."""
         if kind is None or kind == self.objective.kind:
             return self.objective
-        return Objective(kind, self.objective.band)
+        return objective(kind, self.objective.band)
 
     def feasible(self, damper) -> bool:
         """Return True if ``damper`` is inside the bounds and satisfies the constraints."""

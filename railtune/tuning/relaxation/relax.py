@@ -21,26 +21,13 @@ non-convex.  Its relaxation works on the damper's dynamic stiffness instead:
 2. **Linearised receptance.**  The receptance is a holomorphic function of k_d
    at every line (all dampers are identical), so about the current ``w``
    ``alpha ~ alpha_0 + (d alpha / d k_d) (k_d(w) - k_d(w_0))``, exactly
-   differentiated by :func:`railtune.derivatives.sensitivity.receptance_sensitivity`.  The
-   objective on the linearised receptance is convex in ``w``:
-
-   ``peak``
-       max |alpha| (second-order cones, complex numbers as 2-vectors): exact
-       on the linearised model.
-   ``band-average``
-       sqrt(mean |alpha|^2), a Euclidean norm: exact on the linearised model.
-   ``band-level``
-       the logarithm majorised by its tangent,
-       ``10 log10 E <= 10 log10 E_0 + 4.343 (E - E_0) / E_0``: an upper bound
-       on the linearised level, tight at the current point.
-   ``decay-rate``
-       ``DR = 4.343 / S`` with the decay length ``S = sum_n dx_n E_n / E_0``
-       (EN 15461).  The band energy at the force is convex in ``w``, so it is
-       bounded below by its tangent ``L_0(w) <= E_0(w)``; then
-       ``S <= sum_n dx_n E_n / L_0`` is a quadratic over a linear function
-       (convex), and ``-4.343 / S`` is majorised by its tangent in ``S``.  The
-       model minimises this upper bound on ``-DR`` (maximises a lower bound on
-       the linearised decay rate), tight at the current point.
+   differentiated by :func:`railtune.derivatives.sensitivity.receptance_sensitivity`.  Each
+   objective gives its own convex surrogate of itself on the linearised
+   receptance (:meth:`railtune.tuning.objectives.Criterion.surrogate`): exact for
+   the peak (second-order cones) and the band average (a Euclidean norm), a
+   tangent majorant of the logarithm for the band level, and for the decay rate
+   an upper bound on ``-DR`` built from the EN 15461 decay length (see each
+   class).  Every surrogate is tight at the linearisation point.
 
    Scenarios combine as the spec says: ``worst`` through an epigraph variable,
    ``mean`` as the mean.  The model is solved by Clarabel (checked DCP).
@@ -94,7 +81,7 @@ import cvxpy as cp
 import numpy as np
 
 from railtune.core.errors import RailtuneError
-from railtune.tuning.relaxation.convex import merit_unit, step_model
+from railtune.tuning.relaxation.convex import convex_status, step_model
 from railtune.tuning.relaxation.grid import GridDamper, absorber_grid, mass_range
 from railtune.tuning.relaxation.linearise import linearise
 from railtune.tuning.relaxation.mapping import (
@@ -110,10 +97,9 @@ from railtune.tuning.relaxation.mapping import (
 )
 from railtune.tuning.relaxation.modal import on_grid
 from railtune.tuning.spec import TuningSpec
+from railtune.tuning.status import SUCCESS, Status
 
 __all__ = ["RelaxationResult", "relax"]
-
-_OK = ("optimal", "optimal_inaccurate")
 
 
 @dataclass(frozen=True)
@@ -128,10 +114,14 @@ class RelaxationResult:
     objective : float
         ``spec.value(damper)``, in the objective's units (m/N, dB re 1 m/N or
         dB/m).
-    status : str
-        cvxpy status of the last convex solve (``"optimal"`` when all went well).
-    statuses : tuple of str
-        cvxpy status of every convex solve, in order.
+    status : Status
+        Status of the last convex solve (``Status.OPTIMAL`` when all went well;
+        FAILED if no model was solved, was not DCP or the solver raised).
+    message : str
+        What the conic solver said: cvxpy's status of the last solve, or why
+        there was none.
+    statuses : tuple of Status
+        Status of every convex solve, in order.
     solver : str
         The conic solver, ``"CLARABEL"``.
     is_dcp : bool
@@ -161,8 +151,9 @@ class RelaxationResult:
 
     damper: Any
     objective: float
-    status: str
-    statuses: tuple[str, ...]
+    status: Status
+    message: str
+    statuses: tuple[Status, ...]
     solver: str
     is_dcp: bool
     iterations: int
@@ -223,9 +214,10 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
     merit = spec.merit(current)
     alpha = spec.scenario_receptance(spec.scenarios[0], current)[1]
     scale = float(np.sqrt(np.mean(np.abs(alpha) ** 2)))
-    unit = merit_unit(spec, scale)
+    unit = spec.objective.merit_unit(scale)
 
-    status, statuses, is_dcp, iterations, accepted = "not solved", [], True, 0, 0
+    status, message = Status.FAILED, "no convex model was solved (steps = 0)"
+    statuses, is_dcp, iterations, accepted = [], True, 0, 0
     relaxed = merit
     lins = [linearise(spec, s, current, scale) for s in spec.scenarios]
     for _ in range(steps):
@@ -233,17 +225,17 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
         dcp = problem.is_dcp()
         is_dcp = is_dcp and dcp
         if not dcp:
-            status = "not DCP"
+            status, message = Status.FAILED, "the convex model is not DCP"
             break
         try:
             problem.solve(solver=cp.CLARABEL)
         except cp.SolverError as exc:
-            status = f"solver error: {exc}"
+            status, message = Status.FAILED, f"solver error: {exc}"
             break
         iterations += 1
-        status = problem.status
+        status, message = convex_status(problem.status), f"cvxpy status {problem.status}"
         statuses.append(status)
-        if status not in _OK:
+        if status not in SUCCESS:
             break
         predicted = merit + float(problem.value) * unit
         relaxed = predicted
@@ -310,7 +302,8 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
                      "the midpoint, the given start (as they are and repaired into the "
                      "constraints) and a grid of the design box")
     return RelaxationResult(
-        damper=best, objective=sign * best_merit, status=status, statuses=tuple(statuses),
+        damper=best, objective=sign * best_merit, status=status, message=message,
+        statuses=tuple(statuses),
         solver="CLARABEL", is_dcp=is_dcp, iterations=iterations, grid_hz=grid_hz, weights=w,
         relaxed_objective=sign * relaxed, grid_objective=sign * merit,
         midpoint_objective=sign * mid_merit, seconds=time.perf_counter() - start,
