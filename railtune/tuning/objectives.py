@@ -207,8 +207,8 @@ class Criterion(ABC):
     at the reference (start) damper; for an ``epigraph`` criterion the term is a
     vector whose largest entry is bounded by an epigraph variable (no max()).
 
-    Class attributes
-    ----------------
+    Attributes
+    ----------
     kind : str
         Name (the problem-file ``kind`` of a registered objective).
     units : str
@@ -251,7 +251,9 @@ class Criterion(ABC):
         """Return per-scenario values combined as ``"worst"`` or ``"mean"``."""
         if how == "mean":
             return float(np.mean(values))
-        return float(min(values) if self.maximise else max(values))
+        if how == "worst":
+            return float(min(values) if self.maximise else max(values))
+        raise RailtuneError(f'scenarios combine as "worst" or "mean", got {how!r}')
 
     # -- the NLP ---------------------------------------------------------------------------
 
@@ -305,6 +307,8 @@ class Criterion(ABC):
     # -- composition -----------------------------------------------------------------------
 
     def __mul__(self, weight: float) -> WeightedSum:
+        if not isinstance(weight, (int, float)):
+            return NotImplemented
         return WeightedSum(tuple((weight * w, t) for w, t in _terms(self)))
 
     __rmul__ = __mul__
@@ -662,7 +666,7 @@ def objective(kind: str, band: tuple[float, float]) -> Objective:
 # -- composition -------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True)  # positional: the one field reads as the sum, WeightedSum(((1.0, a),))
 class WeightedSum(Criterion):
     """A weighted sum of objectives, to minimise: ``sum_i w_i * merit_i``.
 

@@ -199,7 +199,9 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
     ------
     RailtuneError
         If no feasible damper is found among the mapped (and repaired)
-        candidates, the midpoint, the given start and a grid of the design box.
+        candidates, the midpoint, the given start and a grid of the design box;
+        or if the objective has no convex surrogate (a weighted sum, or a kind
+        that defines none).
     """
     start = time.perf_counter()
     sign = -1.0 if spec.objective.maximise else 1.0
