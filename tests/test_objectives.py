@@ -314,11 +314,11 @@ def test_a_new_objective_is_one_class_and_one_registry_entry(problems_dir, regis
     assert relaxation.status is Status.OPTIMAL and tuned_spec.feasible(relaxation.damper)
     assert relaxation.objective <= relaxation.midpoint_objective + 1e-9
     result = solve(problem, new)
-    assert result.status in SUCCESS and result.objective["kind"] == "mean-level"
-    assert result.objective["units"] == "dB re 1 m/N"
-    assert result.objective["value"] == pytest.approx(tuned_spec.value(result.damper), rel=1e-12)
-    assert result.objective["value"] <= result.start["objective"] + 1e-9
-    assert result.start["source"] == "relaxation"
+    assert result.status in SUCCESS and result.objective.kind == "mean-level"
+    assert result.objective.units == "dB re 1 m/N"
+    assert result.objective.value == pytest.approx(tuned_spec.value(result.damper), rel=1e-12)
+    assert result.objective.value <= result.start.objective + 1e-9
+    assert result.start.source == "relaxation"
     # and it composes
     ws = 1.0 * new + 1.0 * objective("band-level", spec.objective.band)
     assert dataclasses.replace(spec, objective=ws).value(damper) == pytest.approx(
@@ -333,8 +333,8 @@ def test_an_objective_without_surrogate_is_tuned_from_the_given_start(problems_d
         relax(spec)
     result = solve(problem, new)  # the file says start = "given"
     assert result.status in SUCCESS
-    assert result.objective["value"] <= result.start["objective"] + 1e-9
-    assert math.isfinite(result.objective["value"])
+    assert result.objective.value <= result.start.objective + 1e-9
+    assert math.isfinite(result.objective.value)
 
 
 def test_registry_is_the_shipped_kinds():

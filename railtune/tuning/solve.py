@@ -365,8 +365,8 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
         A problem with design variables and an objective (``problem.tuning``).
     objective : Objective or WeightedSum, optional
         Replaces the file's objective, e.g. a weighted sum of objective kinds
-        (``WeightedSum(((1.0, Objective("band-level", band)), (0.5, Objective(
-        "decay-rate", band))))``); the problem itself is not changed.
+        (``1.0 * objective("band-level", band) + 0.5 * objective("decay-rate",
+        band)``); the problem itself is not changed.
 
     Returns
     -------
