@@ -1,21 +1,33 @@
-"""Range checks of the component dataclasses, and the one plausibility table."""
+"""Range checks of the component dataclasses, and the one plausibility table.
+
+:data:`QUANTITIES` says what each physical number may be (unit, sign, plausible
+range).  A component declares which row each of its fields is with
+:func:`quantity_field` and checks them all with :func:`check_fields` when it is
+built; the problem-file schema names the same rows, so a value is refused alike
+in Python and in a file, with the same reason (:meth:`Quantity.refusal`).
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 from railtune.core.errors import RailtuneError
 
 __all__ = [
     "QUANTITIES",
     "Quantity",
+    "check_fields",
     "check_finite",
     "check_non_negative",
     "check_positive",
     "check_quantity",
+    "field_quantity",
+    "quantity_field",
 ]
 
 
@@ -69,6 +81,26 @@ class Quantity:
     positive: bool
     plausible: tuple[float, float]
 
+    def refusal(self, value: Any) -> str | None:
+        """Return why ``value`` is not this quantity ("must be > 0 N/m", ...), or None.
+
+        Checked in order: a real number, finite, the sign, the plausible range.
+        """
+        unit = f" {self.unit}" if self.unit else ""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"must be a number{unit and ' in' + unit}"
+        if not math.isfinite(value):
+            return f"must be a finite number{unit and ' in' + unit}"
+        if self.positive and value <= 0:
+            return f"must be > 0{unit}"
+        if not self.positive and value < 0:
+            return f"must be >= 0{unit}"
+        lo, hi = self.plausible
+        if not lo <= value <= hi:
+            return (f"must lie between {lo:g} and {hi:g}{unit}, the plausible range for a "
+                    f"rail track; check the units")
+        return None
+
 
 QUANTITIES: Mapping[str, Quantity] = MappingProxyType({
     "rail_mass_per_length": Quantity("kg/m", True, (1.0, 1e3)),
@@ -84,6 +116,8 @@ QUANTITIES: Mapping[str, Quantity] = MappingProxyType({
     "damper_mass": Quantity("kg", True, (1e-3, 1e4)),
     "damper_stiffness": Quantity("N/m", True, (1e2, 1e12)),
     "frequency": Quantity("Hz", True, (0.01, 1e5)),
+    # not physical, but a number a file gives: IPOPT judges what it can reach
+    "tolerance": Quantity("", True, (0.0, math.inf)),
 })
 """Every physical quantity railtune accepts, by name: the one plausibility table.
 
@@ -99,13 +133,47 @@ def check_quantity(owner: str, name: str, value: float, quantity: str) -> float:
     Raises
     ------
     RailtuneError
-        Naming ``owner.name``, the value, the allowed range and the unit.
+        ``"<owner>.<name> = <value>: <reason>"``, the reason from
+        :meth:`Quantity.refusal` (sign, unit, plausible range).
     """
-    q = QUANTITIES[quantity]
-    value = (check_positive if q.positive else check_non_negative)(owner, name, value, q.unit)
-    lo, hi = q.plausible
-    if not lo <= value <= hi:
-        unit = f" {q.unit}" if q.unit else ""
-        raise RailtuneError(f"{owner}.{name} must lie between {lo:g} and {hi:g}{unit}, the "
-                            f"plausible range for a rail track, got {value!r}; check the units")
-    return value
+    reason = QUANTITIES[quantity].refusal(value)
+    if reason is not None:
+        raise RailtuneError(f"{owner}.{name} = {value!r}: {reason}")
+    return float(value)
+
+
+def quantity_field(quantity: str, **kwargs: Any) -> Any:
+    """Return a dataclass field holding a ``quantity`` of :data:`QUANTITIES`.
+
+    ``kwargs`` go to :func:`dataclasses.field` (e.g. ``default``).  The
+    quantity is kept in the field's metadata, where :func:`check_fields` and the
+    problem-file schema find it.
+    """
+    if quantity not in QUANTITIES:
+        raise RailtuneError(f"unknown quantity {quantity!r}; the table has "
+                            f"{', '.join(QUANTITIES)}")
+    return dataclasses.field(metadata={"quantity": quantity}, **kwargs)
+
+
+def field_quantity(component: Any, name: str) -> str | None:
+    """Return the quantity of field ``name`` of dataclass ``component`` (None if it has none)."""
+    for f in dataclasses.fields(component):
+        if f.name == name:
+            return f.metadata.get("quantity")
+    raise RailtuneError(f"{getattr(component, '__name__', component)!s} has no field {name!r}")
+
+
+def check_fields(component: Any) -> None:
+    """Check every :func:`quantity_field` of a frozen dataclass instance; store floats.
+
+    Raises
+    ------
+    RailtuneError
+        For the first field that is not a plausible value of its quantity.
+    """
+    owner = type(component).__name__
+    for f in dataclasses.fields(component):
+        quantity = f.metadata.get("quantity")
+        if quantity is not None:
+            value = check_quantity(owner, f.name, getattr(component, f.name), quantity)
+            object.__setattr__(component, f.name, value)

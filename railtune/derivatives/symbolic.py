@@ -1,15 +1,14 @@
 """CasADi twin of the track model: k_t, k_d and the receptance as expressions.
 
-The expressions are built by the very functions the numpy engine uses
-(:func:`railtune.model.support.support_stiffness`, the dampers'
-``stiffness_expression`` and :func:`railtune.engine.wave.wave_receptance`), fed with
+The expressions are built by the very functions the numpy engine uses (the
+support's and the dampers' ``stiffness_expression`` and
+:func:`railtune.engine.wave.wave_receptance`), fed with
 :class:`~railtune.core.complexmath.SymComplex` operands instead of numpy arrays, so
 the numeric and symbolic models cannot drift apart.
 
 What is symbolic: any of the support parameters (``pad_stiffness``,
 ``pad_loss_factor``, ``sleeper_mass``, ``ballast_stiffness``,
-``ballast_loss_factor``) and the damper parameters (``m1``, ``m2``, ``k1``,
-``k2``, ``eta1``, ``eta2`` as the model has them).  What is precomputed
+``ballast_loss_factor``) and the damper's parameters (its ``parameter_names``).  What is precomputed
 numerically: everything that depends only on the rail and the geometry, i.e.
 the free rail's wavenumbers and amplitudes and the wave propagators between
 springs.
@@ -17,8 +16,8 @@ springs.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
-from dataclasses import fields
 from typing import Any
 
 import casadi as ca
@@ -28,7 +27,7 @@ from railtune.core.complexmath import SymComplex
 from railtune.core.errors import RailtuneError
 from railtune.engine import scattering
 from railtune.engine.wave import wave_receptance
-from railtune.model.support import Support, support_stiffness
+from railtune.model.support import Support
 from railtune.model.track import Track
 
 __all__ = [
@@ -38,7 +37,7 @@ __all__ = [
     "support_stiffness_function",
 ]
 
-SUPPORT_PARAMETERS = tuple(f.name for f in fields(Support))
+SUPPORT_PARAMETERS = tuple(f.name for f in dataclasses.fields(Support))
 
 
 def _omega(frequency: np.ndarray) -> SymComplex:
@@ -57,12 +56,8 @@ def _symbols(free: Sequence[str], allowed: Sequence[str], kind=ca.SX) -> tuple[A
 
 
 def _support_expression(support: Support, omega: SymComplex, sym: dict) -> SymComplex:
-    v = {f: sym.get(f, getattr(support, f)) for f in SUPPORT_PARAMETERS}
-    pad = SymComplex(v["pad_stiffness"], v["pad_stiffness"] * v["pad_loss_factor"])
-    ballast = SymComplex(
-        v["ballast_stiffness"], v["ballast_stiffness"] * v["ballast_loss_factor"]
-    )
-    return support_stiffness(omega, pad, v["sleeper_mass"], ballast)
+    own = {name: value for name, value in sym.items() if name in SUPPORT_PARAMETERS}
+    return SymComplex(0.0) + support.stiffness_expression(omega, own)
 
 
 def _damper_expression(damper, omega: SymComplex, sym: dict) -> SymComplex:
@@ -195,7 +190,7 @@ def stiffness_rows(track: Track, frequency: np.ndarray, values: dict[str, Any]) 
     expressions) replacing the track's; numeric where nothing is free.
     """
     omega = SymComplex(ca.DM(2 * np.pi * np.asarray(frequency).reshape(1, -1)), 0.0)
-    kt = SymComplex(0.0) + _support_expression(track.support, omega, values)
+    kt = _support_expression(track.support, omega, values)
     zeros = ca.DM.zeros(1, omega.re.numel())
     kd = (_damper_expression(track.damper, omega, values) if track.damper is not None
           else SymComplex(zeros, zeros))

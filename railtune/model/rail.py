@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.core.checks import check_non_negative, check_positive
+from railtune.core.checks import check_fields, quantity_field
+from railtune.core.errors import RailtuneError
 from railtune.engine.freewaves import FreeWaves
 
 __all__ = ["BeamTheory", "Rail"]
@@ -35,6 +36,9 @@ class BeamTheory(enum.Enum):
 @dataclass(frozen=True, kw_only=True)
 class Rail:
     """A uniform rail in vertical bending.
+
+    Every number is checked against its row of the plausibility table
+    (:data:`railtune.core.checks.QUANTITIES`) when the rail is built.
 
     Attributes
     ----------
@@ -57,33 +61,23 @@ class Rail:
         Timoshenko (shear and rotary inertia) or Euler-Bernoulli.
     """
 
-    mass_per_length: float
-    youngs_modulus: float
-    shear_modulus: float
-    shear_coefficient: float
-    second_moment_of_area: float
-    area: float
-    loss_factor: float = 0.0
+    mass_per_length: float = quantity_field("rail_mass_per_length")
+    youngs_modulus: float = quantity_field("youngs_modulus")
+    shear_modulus: float = quantity_field("shear_modulus")
+    shear_coefficient: float = quantity_field("shear_coefficient")
+    second_moment_of_area: float = quantity_field("second_moment_of_area")
+    area: float = quantity_field("area")
+    loss_factor: float = quantity_field("loss_factor", default=0.0)
     theory: BeamTheory = BeamTheory.TIMOSHENKO
 
     def __post_init__(self) -> None:
-        for name, unit in (
-            ("mass_per_length", "kg/m"),
-            ("youngs_modulus", "Pa"),
-            ("shear_modulus", "Pa"),
-            ("shear_coefficient", ""),
-            ("second_moment_of_area", "m^4"),
-            ("area", "m^2"),
-        ):
-            object.__setattr__(
-                self, name, check_positive("Rail", name, getattr(self, name), unit)
-            )
-        object.__setattr__(
-            self,
-            "loss_factor",
-            check_non_negative("Rail", "loss_factor", self.loss_factor, ""),
-        )
-        object.__setattr__(self, "theory", BeamTheory(self.theory))
+        check_fields(self)  # each number against its row of core.checks.QUANTITIES
+        try:
+            object.__setattr__(self, "theory", BeamTheory(self.theory))
+        except ValueError:
+            raise RailtuneError(f"Rail.theory must be one of "
+                                f"{', '.join(repr(t.value) for t in BeamTheory)}, got "
+                                f"{self.theory!r}") from None
 
     @property
     def bending_stiffness(self) -> complex:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from railtune.core.checks import check_non_negative, check_positive
+from railtune.core.checks import check_fields, quantity_field
 from railtune.core.complexmath import complex_stiffness
+from railtune.core.errors import RailtuneError
 
 __all__ = ["Support", "support_stiffness"]
 
@@ -21,7 +24,7 @@ def support_stiffness(omega: Any, pad: Any, sleeper_mass: Any, ballast: Any) -> 
 
     Parameters
     ----------
-    omega : float or ndarray or CasADi expression
+    omega : float or ndarray or SymComplex
         Angular frequency, rad/s.
     pad, ballast : complex or ndarray or SymComplex
         Complex pad and ballast stiffnesses k (1 + i eta), N/m (eq 16).
@@ -41,6 +44,10 @@ def support_stiffness(omega: Any, pad: Any, sleeper_mass: Any, ballast: Any) -> 
 class Support:
     """Pad - sleeper - ballast support of one rail at one sleeper.
 
+    Every number is checked against its row of the plausibility table
+    (:data:`railtune.core.checks.QUANTITIES`) when the support is built, so
+    ``Support(pad_stiffness=300, ...)`` (300 N/m for 300 MN/m) is refused.
+
     Attributes
     ----------
     pad_stiffness : float
@@ -55,28 +62,51 @@ class Support:
         Ballast loss factor eta_b.
     """
 
-    pad_stiffness: float
-    pad_loss_factor: float
-    sleeper_mass: float
-    ballast_stiffness: float
-    ballast_loss_factor: float
+    pad_stiffness: float = quantity_field("support_stiffness")
+    pad_loss_factor: float = quantity_field("loss_factor")
+    sleeper_mass: float = quantity_field("sleeper_mass")
+    ballast_stiffness: float = quantity_field("support_stiffness")
+    ballast_loss_factor: float = quantity_field("loss_factor")
 
     def __post_init__(self) -> None:
-        for name, unit, check in (
-            ("pad_stiffness", "N/m", check_positive),
-            ("pad_loss_factor", "", check_non_negative),
-            ("sleeper_mass", "kg", check_positive),
-            ("ballast_stiffness", "N/m", check_positive),
-            ("ballast_loss_factor", "", check_non_negative),
-        ):
-            object.__setattr__(self, name, check("Support", name, getattr(self, name), unit))
+        check_fields(self)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """The support's parameter names (its fields), in order."""
+        return tuple(f.name for f in dataclasses.fields(self))
+
+    def values(self) -> dict[str, float]:
+        """Return the parameters by name (SI units)."""
+        return {name: getattr(self, name) for name in self.parameter_names}
+
+    def stiffness_expression(self, omega: Any, values: Mapping[str, Any]) -> Any:
+        """Return k_t (N/m) at ``omega`` (rad/s); ``values`` override parameters (eq 25).
+
+        The one builder of the support's complex stiffness: the numeric
+        :meth:`dynamic_stiffness` passes no overrides and a numpy ``omega``; the
+        CasADi twin (:mod:`railtune.derivatives.symbolic`) passes symbols (the
+        result is then a :class:`~railtune.core.complexmath.SymComplex`).  Missing
+        names take this support's values.
+
+        Raises
+        ------
+        RailtuneError
+            If ``values`` names something that is not a support parameter.
+        """
+        unknown = set(values) - set(self.parameter_names)
+        if unknown:
+            raise RailtuneError(f"a Support has no parameter(s) {sorted(unknown)}; its "
+                                f"parameters are {', '.join(self.parameter_names)}")
+        v = {**self.values(), **values}
+        return support_stiffness(
+            omega,
+            complex_stiffness(v["pad_stiffness"], v["pad_loss_factor"]),
+            v["sleeper_mass"],
+            complex_stiffness(v["ballast_stiffness"], v["ballast_loss_factor"]),
+        )
 
     def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
         """Return k_t at ``frequency`` (Hz) as a complex array, N/m (eq 25)."""
         omega = 2 * np.pi * np.asarray(frequency, dtype=float)
-        return support_stiffness(
-            omega,
-            complex_stiffness(self.pad_stiffness, self.pad_loss_factor),
-            self.sleeper_mass,
-            complex_stiffness(self.ballast_stiffness, self.ballast_loss_factor),
-        )
+        return self.stiffness_expression(omega, {})

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.core.checks import check_positive
+from railtune.core.checks import check_fields, quantity_field
 from railtune.core.errors import RailtuneError
 from railtune.engine import scattering
 from railtune.engine.dense import dense_receptance
@@ -50,14 +50,12 @@ class Track:
 
     rail: Rail
     support: Support
-    spacing: float
+    spacing: float = quantity_field("sleeper_spacing")
     sleepers: int | str
     damper: TrackDamper | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "spacing", check_positive("Track", "spacing", self.spacing, "m")
-        )
+        check_fields(self)  # the spacing against its row of core.checks.QUANTITIES
         if self.sleepers == INFINITE:
             pass
         elif isinstance(self.sleepers, bool) or not isinstance(self.sleepers,

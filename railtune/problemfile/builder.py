@@ -3,11 +3,16 @@
 A problem file names the rail, the support, an optional damper, the excitation
 and the frequency grid, and for a tuning problem the objective, constraints,
 solver options and scenarios (see the README for the format).  Loading validates
-every key against :mod:`railtune.problemfile.schema`; anything wrong raises
-:class:`~railtune.core.errors.ProblemFileError` whose one-line message names the
-file, the section and key, the value, and what is allowed.  Unknown keys are
-errors, so a typo never becomes a default.  :func:`build_problem` works on the
+every key against the one table of :mod:`railtune.problemfile.schema`; anything
+wrong raises :class:`~railtune.core.errors.ProblemFileError` whose one-line message
+names the file, the section and key, the value, and what is allowed.  Unknown keys
+are errors, so a typo never becomes a default.  :func:`build_problem` works on the
 parsed TOML dictionary, so scenario overrides can be merged in and rebuilt.
+
+What the table cannot say is checked after it, by name: positions on the modelled
+rail (:func:`_resolve_position`), the grid's ``min < max``
+(:func:`_check_frequency_order`), and the tuning checks of
+:mod:`railtune.problemfile.tuning`.
 """
 
 from __future__ import annotations
@@ -27,8 +32,14 @@ from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
-from railtune.problemfile.reader import Reader, closest, quote_key
-from railtune.problemfile.schema import SECTIONS, TOP_LEVEL_KEYS, Key, damper_keys
+from railtune.problemfile.reader import Reader
+from railtune.problemfile.schema import (
+    SCHEMA,
+    TOP_LEVEL,
+    TRACK_SECTIONS,
+    TUNING_SECTIONS,
+    damper_keys,
+)
 from railtune.problemfile.tuning import tuning_spec
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import DesignVariable
@@ -60,11 +71,12 @@ def _resolve_position(reader: Reader, where: str, value: str | float, track: Tra
 
 
 def _rail(reader: Reader, data: Mapping) -> Rail:
+    section = SCHEMA["rail"]
     raw = data.get("rail")
     preset = None
     if isinstance(raw, dict) and "preset" in raw:
-        preset = reader.value("rail", SECTIONS["rail"].key("preset"), raw["preset"])
-    values = reader.table(data, SECTIONS["rail"], supplied=RAIL_PRESETS.get(preset))
+        preset = reader.value("[rail] preset", section.key("preset"), raw["preset"])
+    values = reader.section(data, section, supplied=RAIL_PRESETS.get(preset))
     values.pop("preset")
     return Rail(**values)
 
@@ -73,20 +85,19 @@ def _damper(reader: Reader, data: Mapping) -> tuple[Any, tuple[DesignVariable, .
     """Return the damper (free parameters at initial value or midpoint) and its variables."""
     if "damper" not in data:
         return None, ()
-    section = SECTIONS["damper"]
+    section = SCHEMA["damper"]
     raw = data["damper"]
     if not isinstance(raw, dict):
-        raise reader.fail("[damper]", raw, "must be a table ([section] in TOML)")
+        raise reader.fail(section.title, raw, "must be a table ([section] in TOML)")
+    model_key = section.key("model")
     if "model" not in raw:
-        raise ProblemFileError(f"{reader.source}: [damper] model is missing: give "
-                               f"{' or '.join(repr(m) for m in DAMPER_MODELS)}")
-    model = reader.value("damper", section.key("model"), raw["model"])
-    cls = DAMPER_MODELS[model]
+        raise reader.missing("[damper] model", " or ".join(repr(m) for m in model_key.choices))
+    cls = DAMPER_MODELS[reader.value("[damper] model", model_key, raw["model"])]
     try:
         keys = damper_keys(cls, tuple(raw))
     except RailtuneError as exc:
         raise ProblemFileError(f"{reader.source}: [damper]: {exc}") from None
-    values = reader.table(data, section, keys)
+    values = reader.section(data, section, keys)
     values.pop("model")
     options = {name: values.pop(name) for name in cls.option_choices()}
     variables = tuple(v for v in values.values() if isinstance(v, DesignVariable))
@@ -95,10 +106,15 @@ def _damper(reader: Reader, data: Mapping) -> tuple[Any, tuple[DesignVariable, .
     return cls.from_values(values, **options), variables
 
 
+def _check_frequency_order(reader: Reader, grid: Mapping) -> None:
+    """Refuse a grid whose ``min`` is not below its ``max``."""
+    if not grid["min"] < grid["max"]:
+        raise reader.fail("[frequencies] min", grid["min"],
+                          f"must be below max = {grid['max']!r} Hz")
+
+
 def build_problem(data: Mapping, source: str = "<memory>",
-                  tuning_sections: tuple[str, ...] | None = ("objective", "constraints",
-                                                               "solver", "scenarios")
-                  ) -> Problem:
+                  tuning_sections: tuple[str, ...] | None = TUNING_SECTIONS) -> Problem:
     """Return the validated :class:`Problem` described by parsed TOML ``data``.
 
     Parameters
@@ -119,28 +135,15 @@ def build_problem(data: Mapping, source: str = "<memory>",
     reader = Reader(source)
     if not isinstance(data, Mapping):
         raise ProblemFileError(f"{source}: the problem must be a TOML document of tables")
-    extra_sections = tuple(tuning_sections or ())
-    for name in data:
-        if name not in SECTIONS and name not in TOP_LEVEL_KEYS and name not in extra_sections:
-            allowed = ", ".join([*TOP_LEVEL_KEYS, *(f"[{s}]" for s in SECTIONS),
-                                 *(f"[{s}]" for s in extra_sections)])
-            hint = closest(name, [*TOP_LEVEL_KEYS, *SECTIONS, *extra_sections])
-            extra = f"; did you mean {hint!r}?" if hint else ""
-            raise reader.fail(quote_key(name), data[name],
-                              f"unknown key; allowed are {allowed}{extra}")
-    if "name" not in data:
-        raise ProblemFileError(f"{source}: name is missing: give the problem a name = \"...\"")
-    name = reader.value("", Key("name", "string"), data["name"])
-    description = ""
-    if "description" in data:
-        description = reader.value("", Key("description", "string"), data["description"])
-    for section in SECTIONS.values():
+    sections = {name: SCHEMA[name] for name in (*TRACK_SECTIONS, *(tuning_sections or ()))}
+    top = reader.document(data, TOP_LEVEL, sections)
+    for section in sections.values():
         if section.required and section.name not in data:
-            raise ProblemFileError(f"{source}: section [{section.name}] is missing")
+            raise ProblemFileError(f"{source}: section {section.title} is missing")
 
     try:
         rail = _rail(reader, data)
-        sup = reader.table(data, SECTIONS["support"])
+        sup = reader.section(data, SCHEMA["support"])
         spacing, sleepers = sup.pop("spacing"), sup.pop("sleepers")
         damper, variables = _damper(reader, data)
         track = Track(rail=rail, support=Support(**sup), spacing=spacing, sleepers=sleepers,
@@ -150,7 +153,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
             raise
         raise ProblemFileError(f"{source}: {exc}") from None
 
-    exc_table = reader.table(data, SECTIONS["excitation"])
+    exc_table = reader.section(data, SCHEMA["excitation"])
     force_x = _resolve_position(reader, "[excitation] force_at", exc_table["force_at"], track)
     response = exc_table["response_at"]
     if isinstance(response, list):
@@ -162,12 +165,8 @@ def build_problem(data: Mapping, source: str = "<memory>",
         response_x = (_resolve_position(reader, "[excitation] response_at", response, track,
                                         force_x),)
 
-    freq = reader.table(data, SECTIONS["frequencies"])
-    if not freq["min"] < freq["max"]:
-        raise reader.fail(
-            "[frequencies] min", freq["min"],
-            f"must be below max = {freq['max']!r} Hz",
-        )
+    freq = reader.section(data, SCHEMA["frequencies"])
+    _check_frequency_order(reader, freq)
     if freq["scale"] == "log":
         frequency = np.geomspace(freq["min"], freq["max"], freq["count"])
     else:
@@ -175,7 +174,8 @@ def build_problem(data: Mapping, source: str = "<memory>",
     force_at = exc_table["force_at"] if isinstance(exc_table["force_at"], str) else None
     case = Case(track=track, force_x=force_x, response_x=response_x, frequency=frequency,
                 force_at=force_at)
-    problem = Problem(name=name, description=description, case=case, source=source, data=data)
+    problem = Problem(name=top["name"], description=top["description"], case=case,
+                      source=source, data=data)
     if tuning_sections is None:
         return problem
     spec = tuning_spec(reader, data, problem, variables, tuning_sections,

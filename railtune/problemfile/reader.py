@@ -1,11 +1,17 @@
 """Validation of problem-file values against the schema, with one-line errors.
 
 Every error is a :class:`~railtune.core.errors.ProblemFileError` whose message
-names the file, the section and key, the value, and what is allowed.
+names the file, the section and key, the value, and what is allowed:
+``case.toml: [support] pad_stiffness = 300.0: must lie between 1000 and 1e+12 N/m,
+...``.  :class:`Reader` has one reader per key kind of
+:data:`~railtune.problemfile.schema.KEY_KINDS` and reads whole sections
+(:meth:`Reader.section`), arrays of tables (:meth:`Reader.array`) and the top
+level (:meth:`Reader.document`).
 """
 
 from __future__ import annotations
 
+import copy
 import difflib
 import json
 import math
@@ -13,107 +19,149 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
+from railtune.core.checks import QUANTITIES
 from railtune.core.errors import ProblemFileError
-from railtune.problemfile.schema import Key, Section
+from railtune.problemfile.schema import KEY_KINDS, Key, Section
 from railtune.tuning.spec import DesignVariable
 
 __all__ = ["Reader", "closest", "quote_key"]
 
 
 class Reader:
-    """Validates values and raises errors that name the file, section and key."""
+    """Validates values against the schema and raises errors that name the file and key."""
 
     def __init__(self, source: str) -> None:
         self.source = source
+        self._kinds = {
+            "number": self.number,
+            "integer": self.integer,
+            "string": self.string,
+            "choice": self.choice,
+            "position": self.position,
+            "positions": self.positions,
+            "interval": self.interval,
+            "band": self.band,
+            "options": self.options,
+            "overrides": self.overrides,
+        }
+        for table in (self._kinds, _GIVE):  # a kind added to the schema needs its reader
+            missing = sorted(set(KEY_KINDS) - set(table))
+            if missing:
+                raise NotImplementedError(f"the problem-file reader cannot read key kinds "
+                                          f"{missing}")
+
+    # -- errors ---------------------------------------------------------------------------
 
     def fail(self, where: str, value: Any, allowed: str) -> ProblemFileError:
         """Return the error for ``where = value``: ``allowed`` says what is allowed."""
-        shown = _show(value)
-        return ProblemFileError(f"{self.source}: {where} = {shown}: {allowed}")
+        return ProblemFileError(f"{self.source}: {where} = {_show(value)}: {allowed}")
 
-    def number(self, where: str, value: Any, key: Key) -> float:
-        """Return a validated number (sign, finiteness and plausible range of ``key``)."""
-        unit = f" {key.unit}" if key.unit else ""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(where, value, f"must be a number{unit and ' in' + unit}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(where, value, f"must be a finite number{unit and ' in' + unit}")
-        if key.kind == "positive" and value <= 0:
-            raise self.fail(where, value, f"must be > 0{unit}")
-        if key.kind == "non_negative" and value < 0:
-            raise self.fail(where, value, "must be >= 0 (a loss factor)")
-        if key.plausible is not None and not key.plausible[0] <= value <= key.plausible[1]:
-            lo, hi = key.plausible
-            raise self.fail(where, value, f"must lie between {lo:g} and {hi:g}{unit}, the "
-                            f"plausible range for a rail track; check the units")
-        return value
+    def missing(self, where: str, give: str) -> ProblemFileError:
+        """Return the error for a missing ``where``: ``give`` says what to write."""
+        return ProblemFileError(f"{self.source}: {where} is missing: give {give}")
+
+    # -- one value ------------------------------------------------------------------------
+
+    def value(self, where: str, key: Key, value: Any) -> Any:
+        """Return the validated value of ``key`` (``where`` names it in messages)."""
+        return self._kinds[key.kind](where, value, key)
+
+    def quantity(self, where: str, value: Any, key: Key) -> float:
+        """Return a number of ``key``'s quantity (sign, finiteness, plausible range)."""
+        reason = QUANTITIES[key.quantity].refusal(value)
+        if reason is not None:
+            raise self.fail(where, value, reason)
+        return float(value)
+
+    def number(self, where: str, value: Any, key: Key) -> float | DesignVariable:
+        """Return a number, or for a design key given as a table its design variable."""
+        if isinstance(value, dict):
+            if key.design:
+                return self.design(where, value, key)
+            raise self.fail(where, value, "only [damper] parameters can be design variables "
+                            "({ min = ..., max = ... }); give a number here")
+        return self.quantity(where, value, key)
 
     def design(self, where: str, value: dict, key: Key) -> DesignVariable:
-        """Return the design variable ``{ min, max[, initial] }`` of ``key``."""
-        allowed = ("min", "max", "initial")
+        """Return the design variable ``{ min, max[, initial] }`` of ``key``.
+
+        Masses and stiffnesses (positive quantities) are scaled logarithmically,
+        loss factors linearly.
+        """
+        lo, hi, initial = self._bounds(where, value, key, required=("min", "max"),
+                                       optional=("initial",))
+        if initial is not None and not lo <= initial <= hi:
+            raise self.fail(f"{where}.initial", initial,
+                            f"must lie within min = {lo!r} and max = {hi!r}")
+        return DesignVariable(key.name, lo, hi, initial, log=QUANTITIES[key.quantity].positive)
+
+    def interval(self, where: str, value: Any, key: Key) -> tuple[float | None, float | None]:
+        """Return the bounds ``(min, max)`` of ``{ min = ..., max = ... }``, either optional."""
+        if not isinstance(value, dict):
+            raise self.fail(where, value, f"must be a table {{ min = ..., max = ... }}"
+                            f"{_in(key.unit)}")
+        if not value:
+            raise self.fail(where, value, f"must give min, max or both: {{ min = ..., "
+                            f"max = ... }}{_in(key.unit)}")
+        lo, hi, _ = self._bounds(where, value, key, required=(), optional=("min", "max"))
+        return lo, hi
+
+    def _bounds(self, where: str, value: dict, key: Key, required: tuple[str, ...],
+                optional: tuple[str, ...]) -> tuple[Any, Any, Any]:
+        """Return min, max and initial (None where absent) of a bounds table; min < max."""
+        allowed = tuple(dict.fromkeys((*required, *optional)))
         for name in value:
             if name not in allowed:
                 raise self.fail(f"{where}.{quote_key(name)}", value[name],
-                                "unknown key; a design variable has min, max and initial")
-        for name in ("min", "max"):
+                                f"unknown key; allowed keys are {', '.join(allowed)}")
+        for name in required:
             if name not in value:
-                raise ProblemFileError(
-                    f"{self.source}: {where}.{name} is missing: a design variable needs "
-                    f"{{ min = ..., max = ... }} in {key.unit or 'its unit'}")
-        lo = self.number(f"{where}.min", value["min"], key)
-        hi = self.number(f"{where}.max", value["max"], key)
-        if not lo < hi:
+                raise self.missing(f"{where}.{name}",
+                                   f"both bounds: {{ min = ..., max = ... }}{_in(key.unit)}")
+        got = {name: self.quantity(f"{where}.{name}", value[name], key)
+               for name in allowed if name in value}
+        lo, hi = got.get("min"), got.get("max")
+        if lo is not None and hi is not None and not lo < hi:
             raise self.fail(f"{where}.min", lo, f"must be below max = {hi!r}")
-        initial = None
-        if "initial" in value:
-            initial = self.number(f"{where}.initial", value["initial"], key)
-            if not lo <= initial <= hi:
-                raise self.fail(f"{where}.initial", initial,
-                                f"must lie within min = {lo!r} and max = {hi!r}")
-        log = key.kind == "positive"
-        if log and lo <= 0:
-            raise self.fail(f"{where}.min", lo, "must be > 0")
-        return DesignVariable(key.name, lo, hi, initial, log=log)
+        return lo, hi, got.get("initial")
 
-    def value(self, section: str, key: Key, value: Any) -> Any:
-        """Return the validated value of ``key`` in ``[section]``."""
-        where = f"[{section}] {key.name}"
-        if key.design and isinstance(value, dict):
-            return self.design(where, value, key)
-        if isinstance(value, dict) and key.kind in ("positive", "non_negative"):
-            raise self.fail(where, value, "only [damper] m1, m2, k1, k2, eta1, eta2 can be "
-                            "design variables ({ min = ..., max = ... }); give a number here")
-        if key.kind in ("positive", "non_negative"):
-            return self.number(where, value, key)
-        if key.kind == "integer":
-            if key.choices and value in key.choices:
-                return value
-            if isinstance(value, bool) or not isinstance(value, int):
-                extra = f" or {_alternatives(key.choices)}" if key.choices else ""
-                raise self.fail(where, value, f"must be a whole number >= {key.minimum}{extra}")
-            if value < key.minimum:
-                raise self.fail(where, value, f"must be >= {key.minimum}")
-            if value > key.maximum:
-                raise self.fail(where, value, f"must be <= {key.maximum}")
+    def band(self, where: str, value: Any, key: Key) -> tuple[float, float]:
+        """Return ``[low, high]``, low < high, both of ``key``'s quantity."""
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.fail(where, value, f"must be [f_low, f_high]{_in(key.unit)}")
+        lo = self.quantity(f"{where}[0]", value[0], key)
+        hi = self.quantity(f"{where}[1]", value[1], key)
+        if not lo < hi:
+            raise self.fail(where, value, "must have f_low < f_high")
+        return lo, hi
+
+    def integer(self, where: str, value: Any, key: Key) -> int | str:
+        """Return a whole number in ``key``'s range, or one of its keyword choices."""
+        if key.choices and value in key.choices:
             return value
-        if key.kind == "string":
-            if not isinstance(value, str):
-                raise self.fail(where, value, "must be a string")
-            return value
-        if key.kind == "choice":
-            if not isinstance(value, str) or value not in key.choices:
-                raise self.fail(where, value, f"must be one of {_alternatives(key.choices)}")
-            return value
-        if key.kind == "position":
-            return self.position(where, value, key)
-        if key.kind == "positions":
-            if isinstance(value, list):
-                if not value:
-                    raise self.fail(where, value, "must list at least one position")
-                return [self.position(f"{where}[{i}]", v, key) for i, v in enumerate(value)]
-            return self.position(where, value, key)
-        raise AssertionError(f"unknown key kind {key.kind}")  # programming error
+        if isinstance(value, bool) or not isinstance(value, int):
+            extra = f" or {_alternatives(key.choices)}" if key.choices else ""
+            raise self.fail(where, value, f"must be a whole number >= {key.minimum}{extra}")
+        if value < key.minimum:
+            raise self.fail(where, value, f"must be >= {key.minimum}")
+        if value > key.maximum:
+            raise self.fail(where, value, f"must be <= {key.maximum}")
+        return value
+
+    def string(self, where: str, value: Any, key: Key) -> str:
+        """Return a string (non-empty when ``key.minimum`` asks for it)."""
+        if not isinstance(value, str):
+            raise self.fail(where, value, "must be a non-empty string" if key.minimum
+                            else "must be a string")
+        if len(value) < (key.minimum or 0):
+            raise self.fail(where, value, "must be a non-empty string")
+        return value
+
+    def choice(self, where: str, value: Any, key: Key) -> str:
+        """Return one of ``key.choices``."""
+        if not isinstance(value, str) or value not in key.choices:
+            raise self.fail(where, value, f"must be one of {_alternatives(key.choices)}")
+        return value
 
     def position(self, where: str, value: Any, key: Key) -> str | float:
         """Return a position: a keyword of ``key.choices`` or x in m."""
@@ -132,36 +180,102 @@ class Reader:
             )
         return float(value)
 
-    def table(self, data: Mapping, section: Section, keys: tuple[Key, ...] | None = None,
-              supplied: Mapping | None = None) -> dict:
-        """Validate one section's table; ``supplied`` fills keys a preset gives."""
-        raw = data.get(section.name)
-        if not isinstance(raw, dict):
-            raise self.fail(f"[{section.name}]", raw, "must be a table ([section] in TOML)")
+    def positions(self, where: str, value: Any, key: Key) -> list | str | float:
+        """Return one position or a non-empty list of them."""
+        if isinstance(value, list):
+            if not value:
+                raise self.fail(where, value, "must list at least one position")
+            return [self.position(f"{where}[{i}]", v, key) for i, v in enumerate(value)]
+        return self.position(where, value, key)
+
+    def options(self, where: str, value: Any, key: Key) -> dict:
+        """Return a copy of a table of ``name = value`` options with scalar values."""
+        if not isinstance(value, dict):
+            raise self.fail(where, value, "must be a table of options, name = value")
+        for name, option in value.items():
+            if isinstance(option, (dict, list)):
+                raise self.fail(f"{where}.{quote_key(name)}", option,
+                                "must be a string, number or boolean (an option value)")
+        return dict(value)
+
+    def overrides(self, where: str, value: Any, key: Key) -> dict:
+        """Return a table of keys to override (checked when the variant is built)."""
+        if not isinstance(value, dict):
+            raise self.fail(where, value, f"must be a table of [{key.name}] keys to override")
+        return value
+
+    # -- tables ---------------------------------------------------------------------------
+
+    def table(self, raw: Mapping, section: Section, where: str,
+              keys: tuple[Key, ...] | None = None, supplied: Mapping | None = None) -> dict:
+        """Validate the table ``raw`` against ``section`` (or ``keys``); return every key.
+
+        ``where`` prefixes the key names in messages ("[rail]", "[[scenarios]][0]",
+        "" for the top level); ``supplied`` fills keys a preset gives.  Absent
+        optional keys take their default (a copy).
+        """
         keys = section.keys if keys is None else keys
         names = [k.name for k in keys]
         for name in raw:
             if name not in names:
-                hint = closest(name, names)
+                hint = closest(name, names) if not section.note else None
                 extra = f"; did you mean {hint!r}?" if hint else ""
-                raise self.fail(
-                    f"[{section.name}] {quote_key(name)}", raw[name],
-                    f"unknown key; allowed keys are {', '.join(names)}{extra}",
-                )
+                note = f" ({section.note})" if section.note else ""
+                raise self.fail(_at(where, quote_key(name)), raw[name],
+                                f"unknown key; allowed keys are {', '.join(names)}{extra}"
+                                f"{note}")
         out = {}
         for key in keys:
             if key.name in raw:
-                out[key.name] = self.value(section.name, key, raw[key.name])
+                out[key.name] = self.value(_at(where, key.name), key, raw[key.name])
             elif supplied is not None and key.name in supplied:
                 out[key.name] = supplied[key.name]
             elif key.required:
-                raise ProblemFileError(
-                    f"{self.source}: [{section.name}] {key.name} is missing: give "
-                    f"{_describe(key)}"
-                )
+                raise self.missing(_at(where, key.name), _GIVE[key.kind](key))
             else:
-                out[key.name] = key.default
+                out[key.name] = copy.deepcopy(key.default)
         return out
+
+    def section(self, data: Mapping, section: Section, keys: tuple[Key, ...] | None = None,
+                supplied: Mapping | None = None) -> dict:
+        """Validate the table ``data[section.name]`` (absent optional section: defaults)."""
+        raw = data.get(section.name)
+        if raw is None and not section.required:
+            raw = {}
+        if not isinstance(raw, dict):
+            raise self.fail(section.title, raw, "must be a table ([section] in TOML)")
+        return self.table(raw, section, section.title, keys, supplied)
+
+    def array(self, data: Mapping, section: Section) -> list[dict]:
+        """Validate the array of tables ``[[name]]``: one or more entries, each a table."""
+        raw = data.get(section.name)
+        if not isinstance(raw, list) or not raw or not all(isinstance(e, dict) for e in raw):
+            raise self.fail(section.title, raw, f"must be one or more {section.title} tables")
+        return [self.table(entry, section, f"{section.title}[{i}]")
+                for i, entry in enumerate(raw)]
+
+    def document(self, data: Mapping, top: Section, sections: Mapping[str, Section]) -> dict:
+        """Check the top-level names of ``data``; return the validated top-level keys.
+
+        Allowed are the keys of ``top`` and the names of ``sections``.
+        """
+        keys = [k.name for k in top.keys]
+        for name in data:
+            if name not in keys and name not in sections:
+                allowed = ", ".join([*keys, *(s.title for s in sections.values())])
+                hint = closest(name, [*keys, *sections])
+                extra = f"; did you mean {hint!r}?" if hint else ""
+                raise self.fail(quote_key(name), data[name],
+                                f"unknown key; allowed are {allowed}{extra}")
+        return self.table({k: v for k, v in data.items() if k in keys}, top, "")
+
+
+def _at(where: str, name: str) -> str:
+    return f"{where} {name}" if where else name
+
+
+def _in(unit: str) -> str:
+    return f" in {unit}" if unit else ""
 
 
 def _show(value: Any) -> str:
@@ -183,15 +297,18 @@ def _alternatives(choices: tuple[str, ...]) -> str:
     return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
-def _describe(key: Key) -> str:
-    if key.kind == "choice":
-        return _alternatives(key.choices)
-    if key.kind == "integer":
-        return f"a whole number >= {key.minimum}"
-    if key.kind in ("position", "positions"):
-        return f"{_alternatives(key.choices)} or a position x in m"
-    unit = f" in {key.unit}" if key.unit else ""
-    return f"a number{unit}"
+_GIVE = {  # what to write for a missing key, by kind
+    "number": lambda key: f"a number{_in(key.unit)}",
+    "integer": lambda key: f"a whole number >= {key.minimum}",
+    "string": lambda key: f'{key.name} = "..."',
+    "choice": lambda key: _alternatives(key.choices),
+    "position": lambda key: f"{_alternatives(key.choices)} or a position x in m",
+    "positions": lambda key: f"{_alternatives(key.choices)} or a position x in m",
+    "interval": lambda key: f"{{ min = ..., max = ... }}{_in(key.unit)}",
+    "band": lambda key: f"[f_low, f_high]{_in(key.unit)}",
+    "options": lambda key: "a table of options, name = value",
+    "overrides": lambda key: f"a table of [{key.name}] keys",
+}
 
 
 def closest(name: str, names: list[str]) -> str | None:

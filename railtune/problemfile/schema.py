@@ -1,139 +1,305 @@
-"""The problem-file schema: every section and key, with its kind, unit, range and default.
+"""The problem-file schema: one table of every section and key, tuning sections included.
 
-Each section is a :class:`Section` of :class:`Key` specifications and
-:data:`SECTIONS` lists the sections a file may have; the reader
-(:mod:`railtune.problemfile.reader`) validates against it.
+:data:`SCHEMA` maps each table of a problem file to a :class:`Section` ("" is the
+top level: ``name``, ``description``); a section is a tuple of :class:`Key`
+entries, one per key, each with its kind, quantity (unit, sign and plausible
+range from :data:`railtune.core.checks.QUANTITIES`), integer range, default,
+choices and description.  The reader (:mod:`railtune.problemfile.reader`)
+validates every section against it; only what a table cannot say -- relations
+between keys and checks that need the built model -- are written as named
+checks after it (:mod:`railtune.problemfile.builder`,
+:mod:`railtune.problemfile.tuning`).
+
+Where defaults live
+-------------------
+In the dataclass a key fills: :meth:`Key.field` reads the quantity and the
+default of ``Rail.loss_factor``, ``SolverOptions.max_iter``, ... from the
+dataclass field, so a default is written once, where Python users see it too.
+Keys that fill no dataclass field (``[frequencies] scale``, ``[objective]
+aggregate``, ...) hold their default here.
+
+The ``[damper]`` keys follow the model: ``model`` is here, the rest come from the
+damper registry (:func:`damper_keys`).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import enum
 from collections.abc import Collection
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
+from types import MappingProxyType
 from typing import Any
 
 from railtune.core.checks import QUANTITIES
+from railtune.core.errors import RailtuneError
 from railtune.model.dampers import DAMPER_MODELS, Damper
 from railtune.model.presets import RAIL_PRESETS
-from railtune.model.rail import BeamTheory
+from railtune.model.rail import BeamTheory, Rail
+from railtune.model.support import Support
+from railtune.model.track import INFINITE, Track
+from railtune.tuning.objectives import KINDS
+from railtune.tuning.spec import Constraints, SolverOptions
 
-__all__ = ["SECTIONS", "TOP_LEVEL_KEYS", "TUNING_SECTIONS", "Key", "Section", "damper_keys"]
+__all__ = [
+    "KEY_KINDS",
+    "SCHEMA",
+    "TOP_LEVEL",
+    "TRACK_SECTIONS",
+    "TUNING_SECTIONS",
+    "Key",
+    "Section",
+    "damper_keys",
+]
+
+KEY_KINDS = {
+    "number": "a real number of the key's quantity; with design=True also a design "
+              "variable { min, max, initial }",
+    "integer": "a whole number from minimum to maximum, or one of the choices",
+    "string": "a string of at least minimum characters (default 0)",
+    "choice": "one of the choices",
+    "position": "a keyword of the choices or a position x in m",
+    "positions": "one position or a list of them",
+    "interval": "a table { min, max } of the key's quantity, either bound optional",
+    "band": "a list [low, high] of the key's quantity",
+    "options": "a table of name = value options (strings, numbers, booleans) passed through",
+    "overrides": "a table of keys of the section of that name, replacing the file's",
+}
+"""The kinds of value a key may have; the reader has one reader per kind."""
 
 
 @dataclass(frozen=True)
 class Key:
-    """Specification of one key of a problem-file section.
+    """One key of a problem-file section.
 
     Attributes
     ----------
     name : str
         The key.
-    kind : {"positive", "non_negative", "integer", "string", "choice", "position",
-            "positions"}
-        What values are allowed.
-    unit : str
-        Unit for messages ("N/m", ...).
+    kind : str
+        What values are allowed, one of :data:`KEY_KINDS`.
+    quantity : str or None
+        Row of :data:`railtune.core.checks.QUANTITIES` for ``number``,
+        ``interval`` and ``band`` keys: unit, sign and plausible range.
     required : bool
         Whether the key must be present (presets may supply rail keys).
     default : Any
         Value when absent and not required.
     choices : tuple of str
-        Allowed strings for ``kind="choice"`` (and keywords for positions).
-    minimum, maximum : int
-        Allowed range for ``kind="integer"`` (the maximum guards against a typo
-        that would ask for hours of computing or more memory than exists).
-    plausible : (float, float), optional
-        Range, several decades wide, outside which a number cannot describe a
-        rail track; it catches unit slips (120 for 120e6 N/m) and keeps every
-        accepted file inside what double precision evaluates.
+        Allowed strings (``choice``; keywords of ``integer`` and position keys).
+    minimum, maximum : int or None
+        Range of an ``integer`` (the maximum guards against a typo that would ask
+        for hours of computing or more memory than exists); ``minimum`` is the
+        shortest ``string``.
     design : bool
         The key may be a design variable, ``{ min = ..., max = ..., initial = ... }``.
+    description : str
+        What the key means, for documentation.
     """
 
     name: str
     kind: str
-    unit: str = ""
+    _: KW_ONLY
+    quantity: str | None = None
     required: bool = True
     default: Any = None
     choices: tuple[str, ...] = ()
-    minimum: int = 1
-    maximum: int = 10**6
-    plausible: tuple[float, float] | None = None
+    minimum: int | None = None
+    maximum: int | None = None
     design: bool = False
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in KEY_KINDS:
+            raise RailtuneError(f"key {self.name!r}: unknown kind {self.kind!r}; the kinds "
+                                f"are {', '.join(KEY_KINDS)}")
+        if self.quantity is not None and self.quantity not in QUANTITIES:
+            raise RailtuneError(f"key {self.name!r}: unknown quantity {self.quantity!r}")
+        if self.kind in ("number", "interval", "band") and self.quantity is None:
+            raise RailtuneError(f"key {self.name!r}: a {self.kind} key needs a quantity")
+
+    @property
+    def unit(self) -> str:
+        """Unit of the key's quantity ("" for none)."""
+        return QUANTITIES[self.quantity].unit if self.quantity else ""
+
+    @classmethod
+    def field(cls, owner: type, name: str, kind: str = "number", **spec: Any) -> Key:
+        """Return the key that fills field ``name`` of dataclass ``owner``.
+
+        The quantity (from :func:`railtune.core.checks.quantity_field` metadata,
+        unless ``spec`` gives one) and the default (an enum's value) come from
+        the field; a field without a default is a required key.
+        """
+        found = {f.name: f for f in dataclasses.fields(owner)}
+        if name not in found:
+            raise RailtuneError(f"{owner.__name__} has no field {name!r}")
+        f = found[name]
+        spec.setdefault("quantity", f.metadata.get("quantity"))
+        if f.default is not dataclasses.MISSING:
+            default = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        else:
+            return cls(name, kind, required=True, **spec)
+        if isinstance(default, enum.Enum):
+            default = default.value
+        return cls(name, kind, required=False, default=default, **spec)
 
 
 @dataclass(frozen=True)
 class Section:
-    """Specification of one table of a problem file."""
+    """One table of a problem file (or, with ``array``, an array of tables).
+
+    Attributes
+    ----------
+    name : str
+        Table name ("" for the top level).
+    keys : tuple of Key
+        Its keys, in documentation order.
+    required : bool
+        Whether a problem file must have it.
+    tuning : bool
+        Part of a tuning problem (read only when the damper has design variables).
+    overridable : bool
+        A ``[[scenarios]]`` entry may override its keys.
+    array : bool
+        An array of tables, ``[[name]]``.
+    description : str
+        What the section describes, for documentation.
+    note : str
+        Appended to the unknown-key message (why something is not allowed here).
+    """
 
     name: str
     keys: tuple[Key, ...]
+    _: KW_ONLY
     required: bool = True
+    tuning: bool = False
+    overridable: bool = False
+    array: bool = False
+    description: str = ""
+    note: str = ""
 
     def key(self, name: str) -> Key | None:
         """Return the key called ``name`` or None."""
         return next((k for k in self.keys if k.name == name), None)
 
+    @property
+    def title(self) -> str:
+        """The table as TOML writes it: ``[name]`` or ``[[name]]``."""
+        return f"[[{self.name}]]" if self.array else f"[{self.name}]"
 
-_RAIL_KEYS = (
-    Key("preset", "choice", required=False, choices=tuple(RAIL_PRESETS)),
-    Key("mass_per_length", "positive", "kg/m", plausible=(1.0, 1e3)),
-    Key("youngs_modulus", "positive", "Pa", plausible=(1e9, 1e13)),
-    Key("shear_modulus", "positive", "Pa", plausible=(1e8, 1e13)),
-    Key("shear_coefficient", "positive", "", plausible=(0.01, 1.0)),
-    Key("second_moment_of_area", "positive", "m^4", plausible=(1e-8, 1e-2)),
-    Key("area", "positive", "m^2", plausible=(1e-5, 1.0)),
-    Key("loss_factor", "non_negative", "", required=False, default=0.0, plausible=(0.0, 5.0)),
-    Key("theory", "choice", required=False, default="timoshenko",
-        choices=tuple(t.value for t in BeamTheory)),
-)
-_SUPPORT_KEYS = (
-    Key("spacing", "positive", "m", plausible=(0.01, 10.0)),
-    Key("sleepers", "integer", minimum=2, maximum=100_000, choices=("infinite",)),
-    Key("pad_stiffness", "positive", "N/m", plausible=(1e3, 1e12)),
-    Key("pad_loss_factor", "non_negative", "", plausible=(0.0, 5.0)),
-    Key("sleeper_mass", "positive", "kg", plausible=(0.01, 1e5)),
-    Key("ballast_stiffness", "positive", "N/m", plausible=(1e3, 1e12)),
-    Key("ballast_loss_factor", "non_negative", "", plausible=(0.0, 5.0)),
-)
+
 def damper_keys(model: type[Damper], present: Collection[str]) -> tuple[Key, ...]:
     """Return the keys of ``[damper]`` for ``model`` (given the keys ``present``).
 
     Built from the damper registry (:data:`~railtune.model.dampers.DAMPER_MODELS`):
     ``model``, the model's options and its parameters, each a design-variable
-    candidate with the unit and plausible range of its quantity.
+    candidate with the quantity (unit, sign, plausible range) the model gives it.
     """
-    keys = [Key("model", "choice", choices=tuple(DAMPER_MODELS))]
+    keys = [_MODEL_KEY]
     for name, (choices, default) in model.option_choices().items():
         keys.append(Key(name, "choice", required=False, default=default, choices=choices))
     for name in model.parameters_for(present):
-        q = QUANTITIES[model.parameter_quantity(name)]
-        keys.append(Key(name, "positive" if q.positive else "non_negative", q.unit,
-                        design=True, plausible=q.plausible))
+        keys.append(Key(name, "number", quantity=model.parameter_quantity(name), design=True))
     return tuple(keys)
 
 
-_EXCITATION_KEYS = (
-    Key("force_at", "position", "m", choices=("mid-bay", "sleeper")),
-    Key("response_at", "positions", "m", required=False, default="force",
-        choices=("force", "mid-bay", "sleeper")),
-)
-_FREQUENCY_KEYS = (
-    Key("min", "positive", "Hz", plausible=(0.01, 1e5)),
-    Key("max", "positive", "Hz", plausible=(0.01, 1e5)),
-    Key("count", "integer", minimum=2, maximum=1_000_000),
-    Key("scale", "choice", required=False, default="linear", choices=("linear", "log")),
+_MODEL_KEY = Key("model", "choice", choices=tuple(DAMPER_MODELS),
+                 description="the damper model, a key of the damper registry")
+
+TOP_LEVEL = Section("", (
+    Key("name", "string", description="the problem's name; outputs are named after it"),
+    Key("description", "string", required=False, default="", description="free text"),
+))
+"""The keys outside any table."""
+
+_SECTIONS = (
+    Section("rail", (
+        Key("preset", "choice", required=False, choices=tuple(RAIL_PRESETS),
+            description="an EN 13674-1 section whose values fill the keys not given"),
+        Key.field(Rail, "mass_per_length", description="mass per unit length m"),
+        Key.field(Rail, "youngs_modulus", description="Young's modulus E"),
+        Key.field(Rail, "shear_modulus", description="shear modulus G"),
+        Key.field(Rail, "shear_coefficient", description="Timoshenko shear coefficient kappa"),
+        Key.field(Rail, "second_moment_of_area", description="second moment of area I"),
+        Key.field(Rail, "area", description="cross-section area A (rho = m / A)"),
+        Key.field(Rail, "loss_factor", description="E and G become E (1 + i eta), G (1 + i eta)"),
+        Key.field(Rail, "theory", "choice", choices=tuple(t.value for t in BeamTheory),
+                  description="beam theory"),
+    ), overridable=True, description="the rail"),
+    Section("support", (
+        Key.field(Track, "spacing", description="sleeper spacing d"),
+        Key("sleepers", "integer", minimum=2, maximum=100_000, choices=(INFINITE,),
+            description="supports N in the truncated track, or the infinite periodic track"),
+        Key.field(Support, "pad_stiffness", description="rail pad stiffness k_r"),
+        Key.field(Support, "pad_loss_factor", description="rail pad loss factor"),
+        Key.field(Support, "sleeper_mass", description="half-sleeper mass M_s (one rail)"),
+        Key.field(Support, "ballast_stiffness", description="ballast stiffness k_b"),
+        Key.field(Support, "ballast_loss_factor", description="ballast loss factor"),
+    ), overridable=True, description="the sleepers and the support under each"),
+    Section("damper", (_MODEL_KEY,), required=False,
+            description="the damper at every mid-bay (absent: the bare track); its keys "
+                        "follow the model (damper_keys)"),
+    Section("excitation", (
+        Key("force_at", "position", choices=("mid-bay", "sleeper"),
+            description='"mid-bay": centre of bay (N-2)//2; "sleeper": sleeper N//2; or x'),
+        Key("response_at", "positions", required=False, default="force",
+            choices=("force", "mid-bay", "sleeper"), description="the response points"),
+    ), overridable=True, description="where the force acts and the response is taken"),
+    Section("frequencies", (
+        Key("min", "number", quantity="frequency", description="lowest line"),
+        Key("max", "number", quantity="frequency", description="highest line"),
+        Key("count", "integer", minimum=2, maximum=1_000_000, description="number of lines"),
+        Key("scale", "choice", required=False, default="linear", choices=("linear", "log"),
+            description="line spacing: linear or geometric"),
+    ), overridable=True, description="the frequency grid"),
+    Section("objective", (
+        Key("kind", "choice", choices=tuple(KINDS), description="what is tuned for"),
+        Key("band", "band", quantity="frequency", required=False,
+            description="the band the objective covers; default the whole grid"),
+        Key("aggregate", "choice", required=False, default="worst", choices=("worst", "mean"),
+            description="how the scenarios combine"),
+    ), required=False, tuning=True, description="the objective of a tuning problem"),
+    Section("constraints", (
+        Key.field(Constraints, "total_mass_max", quantity="damper_mass",
+                  description="largest damper mass per bay"),
+        Key.field(Constraints, "natural_frequency_low", "interval", quantity="frequency",
+                  description="bounds on the lowest blocked-rail natural frequency"),
+        Key.field(Constraints, "natural_frequency_high", "interval", quantity="frequency",
+                  description="bounds on the highest blocked-rail natural frequency"),
+    ), required=False, tuning=True, description="constraints on the damper"),
+    Section("solver", (
+        Key.field(SolverOptions, "start", "choice", choices=SolverOptions.STARTS,
+                  description="the initial guess"),
+        Key.field(SolverOptions, "max_iter", "integer", minimum=1, maximum=100_000,
+                  description="IPOPT iteration limit"),
+        Key.field(SolverOptions, "tol", description="IPOPT tolerance (scaled problem)"),
+        Key.field(SolverOptions, "starts", "integer", minimum=1, maximum=100_000,
+                  description="number of starts of a multistart"),
+        Key.field(SolverOptions, "ipopt", "options",
+                  description="further IPOPT options, passed through"),
+    ), required=False, tuning=True, description="how the NLP is started and solved"),
 )
 
-SECTIONS: dict[str, Section] = {
-    "rail": Section("rail", _RAIL_KEYS),
-    "support": Section("support", _SUPPORT_KEYS),
-    "damper": Section("damper", (Key("model", "choice", choices=tuple(DAMPER_MODELS)),),
-                      required=False),  # the keys follow the model: damper_keys()
-    "excitation": Section("excitation", _EXCITATION_KEYS),
-    "frequencies": Section("frequencies", _FREQUENCY_KEYS),
-}
-"""Sections a problem file may contain, by table name."""
+_OVERRIDABLE = tuple(s.name for s in _SECTIONS if s.overridable)
 
-TOP_LEVEL_KEYS = ("name", "description")
-TUNING_SECTIONS = ("objective", "constraints", "solver", "scenarios")
-"""Sections of a tuning problem, read by :mod:`railtune.problemfile.tuning`."""
+SCHEMA: MappingProxyType[str, Section] = MappingProxyType({
+    "": TOP_LEVEL,
+    **{s.name: s for s in _SECTIONS},
+    "scenarios": Section("scenarios", (
+        Key("name", "string", minimum=1, description="the scenario's name, unique"),
+        *(Key(name, "overrides", required=False, description=f"keys of [{name}] to override")
+          for name in _OVERRIDABLE),
+    ), required=False, tuning=True, array=True,
+        description="operating cases the damper must work on; none: the file's own",
+        note="a scenario overrides sections of the track, not the damper: it is the design"),
+})
+"""Every table of a problem file by name, in documentation order ("" = top level)."""
+
+TRACK_SECTIONS = tuple(name for name, s in SCHEMA.items() if name and not s.tuning)
+"""The sections every problem has: the track, the load case and the grid."""
+
+TUNING_SECTIONS = tuple(name for name, s in SCHEMA.items() if s.tuning)
+"""The sections of a tuning problem, read by :mod:`railtune.problemfile.tuning`."""

@@ -13,10 +13,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from railtune.core.checks import check_fields, quantity_field
 from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
 from railtune.tuning.objectives import Objective, WeightedSum
@@ -37,7 +38,7 @@ class DesignVariable:
     Attributes
     ----------
     name : str
-        Damper parameter (m1, m2, k1, k2, eta1, eta2).
+        A parameter of the damper model (one of its ``parameter_names``).
     lower, upper : float
         Bounds in the parameter's SI unit.
     initial : float or None
@@ -82,7 +83,7 @@ class Constraints:
     Attributes
     ----------
     total_mass_max : float or None
-        Largest damper mass per bay (m1 + m2), kg.
+        Largest damper mass per bay (the sum of the damper's masses), kg.
     natural_frequency_low, natural_frequency_high : (float or None, float or None) or None
         Bounds (min, max), Hz, on the blocked-rail natural frequencies of the
         mounting in use.
@@ -134,6 +135,9 @@ class Constraints:
 class SolverOptions:
     """How the NLP is started and solved.
 
+    The defaults here are the problem file's too (its schema reads them from
+    these fields).
+
     Attributes
     ----------
     start : {"relaxation", "given", "multistart"}
@@ -141,20 +145,42 @@ class SolverOptions:
         ``initial`` (midpoint where absent), or several starts (the relaxation,
         the midpoint and ``starts - 2`` Latin-hypercube points), best kept.
     max_iter : int
-        IPOPT iteration limit.
+        IPOPT iteration limit (>= 1).
     tol : float
-        IPOPT convergence tolerance (on the scaled problem).
+        IPOPT convergence tolerance (on the scaled problem, > 0).
     starts : int
-        Number of starts for ``multistart``.
+        Number of starts for ``multistart`` (>= 1).
     ipopt : dict
         Further IPOPT options, passed through.
+
+    Raises
+    ------
+    RailtuneError
+        For an unknown start, a count below 1 or a tolerance that is not > 0.
     """
+
+    STARTS: ClassVar[tuple[str, ...]] = ("relaxation", "given", "multistart")
+    """The starts :func:`railtune.tuning.solve.solve` knows."""
 
     start: str = "relaxation"
     max_iter: int = 200
-    tol: float = 1e-8
+    tol: float = quantity_field("tolerance", default=1e-8)
     starts: int = 6
     ipopt: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.start not in self.STARTS:
+            raise RailtuneError(f"SolverOptions.start must be one of "
+                                f"{', '.join(repr(s) for s in self.STARTS)}, got {self.start!r}")
+        for name in ("max_iter", "starts"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise RailtuneError(f"SolverOptions.{name} must be a whole number >= 1, got "
+                                    f"{value!r}")
+        check_fields(self)
+        if not isinstance(self.ipopt, dict):
+            raise RailtuneError(f"SolverOptions.ipopt must be a dict of IPOPT options, got "
+                                f"{self.ipopt!r}")
 
 
 @dataclass(frozen=True)
