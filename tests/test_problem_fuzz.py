@@ -77,3 +77,59 @@ def test_mutated_files_are_valid_or_refused_clearly(mutations):
     values = railtune.receptance(problem).values
     assert values.shape == (problem.frequency.size, len(problem.response_x))
     assert all(math.isfinite(abs(v)) for v in values.ravel())
+
+
+TUNING = tomllib.loads(
+    (Path(__file__).resolve().parent.parent / "problems" / "tuning" / "tune-mass-budget.toml")
+    .read_text()
+)
+TUNING["frequencies"]["count"] = 5
+TUNING["support"]["sleepers"] = 20
+TUNING["constraints"]["natural_frequency_low"] = {"min": 100.0, "max": 900.0}
+TUNING["solver"] = {"start": "given", "max_iter": 50, "tol": 1e-8, "starts": 3}
+TUNING["scenarios"] = [{"name": "d595", "support": {"spacing": 0.595}}]
+
+TUNING_PATHS = [(s, k) for s in ("objective", "constraints", "solver") for k in TUNING[s]]
+TUNING_PATHS += [("damper", "m1"), ("damper", "k2"), ("solver", "ipopt"), ("objective", "band")]
+TUNING_VALUES = st.one_of(
+    VALUES,
+    st.sampled_from(["peak", "band-level", "decay-rate", "worst", "mean", "given", "multistart"]),
+    st.fixed_dictionaries({}, optional={"min": st.floats(-10, 3000), "max": st.floats(-10, 3000),
+                                        "initial": st.floats(0, 3000)}),
+    st.fixed_dictionaries({"min": st.floats(0.5, 2.0), "max": st.floats(2.0, 500.0)}),
+    st.lists(st.floats(min_value=-10, max_value=5000), min_size=2, max_size=2),
+    st.floats(min_value=1.0, max_value=2000.0),
+    st.integers(min_value=1, max_value=20),
+)
+SCENARIO = st.one_of(
+    st.none(),
+    st.lists(st.fixed_dictionaries({"name": st.sampled_from(["a", "b", "c"])},
+                                   optional={"support": st.dictionaries(
+                                       st.sampled_from(["spacing", "sleepers"]),
+                                       st.one_of(st.floats(0.3, 0.8), st.integers(2, 30)),
+                                       max_size=2)}),
+             min_size=1, max_size=3, unique_by=lambda s: s["name"]),
+    st.just([{"name": "a", "damper": {"k1": 1e7}}]),
+    st.just([{"name": ""}]),
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.sampled_from(TUNING_PATHS), TUNING_VALUES), max_size=3), SCENARIO)
+def test_mutated_tuning_sections_are_valid_or_refused_clearly(edits, scenarios):
+    data = copy.deepcopy(TUNING)
+    for (section, key), value in edits:
+        data[section][key] = value
+    if scenarios is not None:
+        data["scenarios"] = scenarios
+    try:
+        problem = build_problem(data, "case.toml")
+    except railtune.ProblemFileError as exc:
+        message = str(exc)
+        assert message.startswith("case.toml") and "\n" not in message and len(message) < 400
+        return
+    spec = problem.tuning
+    assert spec is not None and spec.variables and spec.scenarios
+    lo, hi = spec.objective.band
+    assert 0 < lo < hi
+    assert spec.feasible(spec.given()) or spec.constraints.violations(spec.given())

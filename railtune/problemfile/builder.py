@@ -46,6 +46,7 @@ from railtune.tuning.spec import DesignVariable
 
 __all__ = ["build_problem", "load_problem"]
 
+_GRIDS = {"linear": np.linspace, "log": np.geomspace}  # [frequencies] scale -> line spacing
 
 
 def _resolve_position(reader: Reader, where: str, value: str | float, track: Track,
@@ -167,10 +168,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
 
     freq = reader.section(data, SCHEMA["frequencies"])
     _check_frequency_order(reader, freq)
-    if freq["scale"] == "log":
-        frequency = np.geomspace(freq["min"], freq["max"], freq["count"])
-    else:
-        frequency = np.linspace(freq["min"], freq["max"], freq["count"])
+    frequency = _GRIDS[freq["scale"]](freq["min"], freq["max"], freq["count"])
     force_at = exc_table["force_at"] if isinstance(exc_table["force_at"], str) else None
     case = Case(track=track, force_x=force_x, response_x=response_x, frequency=frequency,
                 force_at=force_at)

@@ -31,7 +31,7 @@ from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.model.dampers import Damper
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import SCHEMA
-from railtune.tuning.objectives import KINDS, Objective
+from railtune.tuning.objectives import Objective
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import (
     Constraints,
@@ -56,20 +56,22 @@ def tuning_spec(reader: Reader, data: Mapping, problem: Problem,
     present = [s for s in sections if s in data]
     if not variables and not present:
         return None
+    damper = problem.track.damper
     if not variables:
+        which = (f" (a {damper.model} damper has {', '.join(damper.parameter_names)})"
+                 if damper is not None else "")
         raise ProblemFileError(
             f"{reader.source}: [{present[0]}] needs something to tune: give at least one "
-            f"[damper] parameter as a range, e.g. k1 = {{ min = 1e6, max = 300e6 }}")
+            f"[damper] parameter as a range {{ min = ..., max = ... }}{which}")
     if "objective" not in data:
         raise ProblemFileError(
             f"{reader.source}: [objective] is missing: a problem with design variables "
-            f"needs kind = {' | '.join(repr(k) for k in KINDS)}")
+            f"needs kind = {' | '.join(repr(k) for k in SCHEMA['objective'].key('kind').choices)}")
     tables = {name: reader.section(data, SCHEMA[name])
               for name in sections if not SCHEMA[name].array}
     entries = (reader.array(data, SCHEMA["scenarios"])
                if "scenarios" in sections and "scenarios" in data else None)
 
-    damper = problem.track.damper
     objective_table = tables["objective"]
     band = objective_table["band"] or (float(problem.frequency[0]),
                                        float(problem.frequency[-1]))
