@@ -91,6 +91,30 @@ def test_scenarios_worst_and_mean(problems_dir):
                  for s in mean.tuning.scenarios]), rel=1e-9)
 
 
+@pytest.mark.parametrize(("kind", "aggregate"), [("decay-rate", "worst"),
+                                               ("band-level", "worst"), ("band-level", "mean")])
+def test_scenario_optimum_is_the_aggregate_optimum(problems_dir, kind, aggregate):
+    """No local search on the numpy engine improves the aggregated value of the NLP's optimum.
+
+    Catches scenarios normalised by their own start values (the worst case then bounds
+    the largest relative term, the mean becomes a weighted mean): on this problem the
+    worst-case decay rate then stopped 2.1 % short of the optimum (5.95 against 6.08 dB/m).
+    """
+    import scipy.optimize
+
+    problem = small(problems_dir, "tune-robust-spacing", sleepers=140,
+                    objective__aggregate=aggregate, objective__kind=kind)
+    spec = problem.tuning
+    result = solve(problem)
+    assert result.success
+    z0 = spec.scaled(result.damper)
+    polish = scipy.optimize.minimize(lambda z: spec.merit(spec.damper_from_scaled(z)), z0,
+                                     method="Nelder-Mead", bounds=[(0, 1)] * z0.size,
+                                     options={"xatol": 1e-10, "fatol": 1e-15, "maxiter": 600})
+    tuned = spec.merit(result.damper)
+    assert tuned - polish.fun <= 1e-7 * abs(tuned)
+
+
 def test_mass_budget_is_respected(problems_dir):
     problem = small(problems_dir, "tune-mass-budget")
     result = solve(problem)

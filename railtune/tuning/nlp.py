@@ -23,9 +23,9 @@ through an epigraph ``|alpha_i|^2 / ref^2 <= tau`` (smooth, no max()), band
 averages as ``mean |alpha|^2 / ref^2``, band levels as ``(L - L_start) / 10 dB``,
 the decay rate as ``-DR / DR_start`` and a weighted sum as its merit over the
 start's.  Several scenarios combine as the worst (epigraph over scenarios) or
-the mean.  Each scenario's term is normalised by its own start value (the peak's
-by the largest over the scenarios for the worst case), so the worst case bounds
-the largest *relative* term.
+the mean.  All scenarios share one reference, the worst scenario's start value
+(the peak: the largest over the scenarios), so the epigraph bounds the worst
+value and the mean is the mean of the values.
 """
 
 from __future__ import annotations

@@ -262,13 +262,18 @@ class Criterion(ABC):
         return self.measure(samples)
 
     def nlp_references(self, values: list, worst: bool) -> list[float]:
-        """Return each scenario's reference from its :meth:`nlp_value` at the start.
+        """Return the reference every scenario's term is normalised by.
 
-        ``values`` holds, per scenario, that value at the reference damper: a
-        float, or a 1-D array for a vector-valued (epigraph) criterion.
-        ``worst`` is True when the scenarios combine as the worst case.
+        ``values`` holds, per scenario, the :meth:`nlp_value` at the reference
+        damper.  All scenarios share one reference, the worst scenario's value:
+        normalising each by its own start value would make the worst case bound
+        the largest *relative* term and the mean a weighted mean, neither of which
+        is the objective (on ``tune-robust-spacing`` that stopped 0.00055 dB short).
+        ``worst`` (the scenarios combine as the worst case) does not change it.
         """
-        return [float(v) for v in values]
+        refs = [float(v) for v in values]
+        shared = refs[max(range(len(refs)), key=lambda i: self.merit(refs[i]))]
+        return [shared] * len(refs)
 
     def nlp_term(self, value: Any, reference: float) -> Any:
         """Return the O(1) term the NLP minimises: ``merit / |reference|``."""
@@ -464,9 +469,12 @@ class Peak(Objective):
         return _entries(_rows(s.power, self.lines(s.frequency)))
 
     def nlp_references(self, values: list, worst: bool) -> list[float]:
-        """Return the largest reference ``|alpha|^2`` per scenario (the overall one if worst)."""
-        refs = [float(np.max(v)) for v in values]
-        return [max(refs)] * len(refs) if worst else refs
+        """Return the largest reference ``|alpha|^2`` over all scenarios, for every scenario.
+
+        One shared reference, so that the mean of the scenarios' epigraph
+        variables is the mean of their peaks (squared), not of relative peaks.
+        """
+        return [max(float(np.max(v)) for v in values)] * len(values)
 
     def nlp_term(self, value: Any, reference: float) -> Any:
         """Return ``|alpha_i|^2 / p_ref``, one entry per line and point."""
