@@ -81,7 +81,7 @@ def test_eq39_belongs_to_the_reversed_chain():
     assert (inverse[0].k1, inverse[0].k2) == pytest.approx((k1, k2), rel=1e-12)
 
 
-@pytest.mark.parametrize("mounting", list(Mounting))
+@pytest.mark.parametrize("mounting", TwoMassDamper.mountings)
 def test_inverse_gives_the_target_frequencies(mounting):
     solutions = TwoMassDamper.from_frequency_pair(
         f_low=420.0, f_high=1500.0, m1=2.0, m2=5.0, eta1=0.2, eta2=0.2, mounting=mounting

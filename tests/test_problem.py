@@ -80,7 +80,7 @@ BAD = [
     ("support", "ballast_stiffness", _DELETE, ["[support] ballast_stiffness is missing"]),
     ("damper", "m1", 0, ["[damper] m1", "> 0 kg"]),
     ("damper", "k2", True, ["[damper] k2", "must be a number"]),
-    ("damper", "model", "three-mass", ["[damper] model", '"two-mass" or "one-mass"']),
+    ("damper", "model", "four-mass", ["[damper] model", '"three-mass" or "parallel"']),
     ("damper", "mounting", "upside-down", ["[damper] mounting", "m1-on-rail"]),
     ("rail", "theory", "bernoulli", ["[rail] theory", "euler-bernoulli"]),
     ("rail", "preset", "UIC61", ["[rail] preset", "UIC60"]),

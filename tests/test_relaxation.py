@@ -8,7 +8,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+from railtune.model.dampers import OneMassDamper, TwoMassDamper
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.objectives import KINDS
 from railtune.tuning.relaxation import RelaxationResult, relax
@@ -154,7 +154,7 @@ def test_spec_is_untouched_and_result_frozen():
         result.objective = 0.0
 
 
-@pytest.mark.parametrize("mounting", list(Mounting))
+@pytest.mark.parametrize("mounting", TwoMassDamper.mountings)
 def test_modal_decomposition_is_exact_when_undamped(mounting):
     damper = TwoMassDamper(m1=3.65, m2=3.514, k1=50.63e6, k2=5.617e6, eta1=0.0, eta2=0.0,
                            mounting=mounting)

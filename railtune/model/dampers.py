@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import itertools
 import math
+import re
 from abc import ABC, abstractmethod
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass
@@ -45,13 +47,16 @@ __all__ = [
     "Damper",
     "Mounting",
     "OneMassDamper",
+    "ParallelDamper",
     "Spring",
+    "ThreeMassDamper",
     "TrackDamper",
     "TwoMassDamper",
     "chain_stiffness",
     "damper_model",
     "paper_eq37_natural_frequencies",
     "paper_eq39_stiffnesses",
+    "two_mass_min_ratio",
 ]
 
 
@@ -123,11 +128,30 @@ def chain_stiffness(omega: Any, springs: tuple, masses: tuple) -> Any:
 
 
 class Mounting(enum.Enum):
-    """Which mass of a two-mass damper hangs on the rail."""
+    """Which end mass of a chain damper hangs on the rail.
 
-    M1_ON_RAIL = "m1-on-rail"  # rail - k1 - m1 - k2 - m2, paper eq (6)
+    Each chain model accepts its own two ends (its ``mountings``): a two-mass
+    damper ``M1_ON_RAIL`` or ``M2_ON_RAIL``, a three-mass damper ``M1_ON_RAIL``
+    or ``M3_ON_RAIL``.
+    """
+
+    M1_ON_RAIL = "m1-on-rail"  # rail - k1 - m1 - k2 - m2 (- k3 - m3), paper eq (6)
     M2_ON_RAIL = "m2-on-rail"  # rail - k2 - m2 - k1 - m1, the chain eq (37) belongs to
+    M3_ON_RAIL = "m3-on-rail"  # rail - k3 - m3 - k2 - m2 - k1 - m1
 
+
+def _mounting(model: type, value: Any) -> Mounting:
+    """Return ``value`` as one of ``model.mountings``, or raise naming the allowed ones."""
+    allowed = " or ".join(repr(m.value) for m in model.mountings)
+    try:
+        mounting = Mounting(value)
+    except ValueError:
+        mounting = None
+    if mounting not in model.mountings:
+        raise RailtuneError(f"a {model.model} damper hangs on the rail by one of its end "
+                            f"masses: mounting must be {allowed}, got "
+                            f"{getattr(value, 'value', value)!r}")
+    return mounting
 
 
 class Damper(ABC):
@@ -175,6 +199,44 @@ class Damper(ABC):
                                  masses: Mapping[str, float], loss_factors: Mapping[str, float],
                                  **options: Any) -> tuple[Damper, ...]:
         """Return the dampers (possibly several, possibly none) with these frequencies, Hz."""
+
+    @classmethod
+    def realisable_targets(cls, frequencies: tuple[float, ...], *, masses: Mapping[str, float],
+                           loss_factors: Mapping[str, float], **options: Any
+                           ) -> tuple[tuple[float, ...], ...]:
+        """Return natural-frequency sets (Hz, ascending) to aim for, preferred first.
+
+        ``(frequencies,)`` if :meth:`from_natural_frequencies` finds a damper
+        with ``masses``; otherwise the sets spread out in log frequency about
+        their geometric centre, above the lowest and below the highest (in that
+        order), each by the least factor of 1.25, 1.5, 2, 3, 5 that a damper can
+        have: the modes of a chain of masses cannot lie arbitrarily close.
+        Models that know their limit in closed form override this.
+        """
+        frequencies = tuple(float(f) for f in frequencies)
+
+        def realisable(targets: tuple[float, ...]) -> bool:
+            try:
+                return bool(cls.from_natural_frequencies(
+                    targets, masses=masses, loss_factors=loss_factors, **options))
+            except RailtuneError:
+                return False
+
+        if realisable(frequencies):
+            return (frequencies,)
+        if len(frequencies) < 2:  # nothing to spread
+            return ()
+        logs = np.log(frequencies)
+        if np.ptp(logs) < 1e-3:  # (nearly) equal targets: give them a direction to spread in
+            logs = logs.mean() + np.linspace(-0.05, 0.05, logs.size)
+        out = []
+        for anchor in (logs.mean(), logs[0], logs[-1]):
+            for factor in (1.25, 1.5, 2.0, 3.0, 5.0):
+                spread = tuple(float(f) for f in np.exp(anchor + factor * (logs - anchor)))
+                if realisable(spread):
+                    out.append(spread)
+                    break
+        return tuple(out)
 
     # -- parameters ---------------------------------------------------------------------
 
@@ -384,9 +446,10 @@ class TwoMassDamper(Damper):
     mounting: Mounting = Mounting.M1_ON_RAIL
 
     model: ClassVar[str] = "two-mass"
+    mountings: ClassVar[tuple[Mounting, ...]] = (Mounting.M1_ON_RAIL, Mounting.M2_ON_RAIL)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mounting", Mounting(self.mounting))
+        object.__setattr__(self, "mounting", _mounting(type(self), self.mounting))
         self._check()
 
     @classmethod
@@ -401,7 +464,7 @@ class TwoMassDamper(Damper):
     @classmethod
     def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
         """Return the mounting's values and default."""
-        return {"mounting": (tuple(m.value for m in Mounting), Mounting.M1_ON_RAIL.value)}
+        return {"mounting": (tuple(m.value for m in cls.mountings), Mounting.M1_ON_RAIL.value)}
 
     def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
         """Rail - k1 - m1 - k2 - m2, or for ``M2_ON_RAIL`` rail - k2 - m2 - k1 - m1."""
@@ -474,7 +537,7 @@ class TwoMassDamper(Damper):
             raise RailtuneError(
                 f"f_low must be below f_high, got {f_low!r} Hz and {f_high!r} Hz"
             )
-        mounting = Mounting(mounting)
+        mounting = _mounting(cls, mounting)
         # ma hangs on the rail through kA; mb hangs on ma through kB.
         ma, mb = (m1, m2) if mounting is Mounting.M1_ON_RAIL else (m2, m1)
         wl, wh = (2 * math.pi * f_low) ** 2, (2 * math.pi * f_high) ** 2
@@ -495,6 +558,42 @@ class TwoMassDamper(Damper):
             out.append(cls(m1=m1, m2=m2, k1=k1, k2=k2, eta1=eta1, eta2=eta2,
                            mounting=mounting))
         return tuple(sorted(out, key=lambda d: -d.k1))
+
+    @classmethod
+    def realisable_targets(cls, frequencies: tuple[float, ...], *, masses: Mapping[str, float],
+                           loss_factors: Mapping[str, float], **options: Any
+                           ) -> tuple[tuple[float, ...], ...]:
+        """Return ``((f_low, f_high),)`` if the chain can have them, else three spread pairs.
+
+        The chain rail - ka - ma - kb - mb has ``f_high / f_low >=``
+        :func:`two_mass_min_ratio` ``(ma, mb)``; a closer pair is spread to 1.001
+        times that ratio about its geometric mean, above ``f_low`` and below
+        ``f_high``, in that order of preference.
+        """
+        f_low, f_high = frequencies
+        mounting = _mounting(cls, options.get("mounting", Mounting.M1_ON_RAIL))
+        ma, mb = ((masses["m1"], masses["m2"]) if mounting is Mounting.M1_ON_RAIL
+                  else (masses["m2"], masses["m1"]))
+        ratio = two_mass_min_ratio(ma, mb) * 1.001
+        if f_high / f_low >= ratio:
+            return ((f_low, f_high),)
+        g = math.sqrt(f_low * f_high)
+        return ((g / math.sqrt(ratio), g * math.sqrt(ratio)), (f_low, f_low * ratio),
+                (f_high / ratio, f_high))
+
+
+def two_mass_min_ratio(ma: float, mb: float) -> float:
+    """Return the smallest ``f_high / f_low`` of a chain rail - ka - ma - kb - mb.
+
+    Over all ka, kb > 0 the ratio of the blocked natural frequencies is least
+    when the two roots of the stiffness quadratic of
+    :meth:`TwoMassDamper.from_frequency_pair` coincide:
+    ``(f_high / f_low)^2 = 2 mu - 1 + sqrt((2 mu - 1)^2 - 1)`` with
+    ``mu = 1 + mb / ma``.
+    """
+    mu = 1 + mb / ma
+    x = (2 * mu - 1) + math.sqrt((2 * mu - 1) ** 2 - 1)
+    return math.sqrt(x)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -547,8 +646,439 @@ class OneMassDamper(Damper):
                     eta1=loss_factors["eta1"]),)
 
 
+def _chain3_eigenvalues(a: Any, b: Any, c: Any, ka: Any, kb: Any, kc: Any) -> tuple[Any, Any, Any]:
+    """Return the squared angular frequencies (rad^2/s^2, ascending) of a three-mass chain.
+
+    The chain is rail - ka - a - kb - b - kc - c (masses kg, stiffnesses N/m).
+    Its eigenvalues are those of the symmetric tridiagonal ``J = M^-1/2 K M^-1/2``
+    with diagonal ``d = ((ka + kb) / a, (kb + kc) / b, kc / c)`` and squared
+    off-diagonals ``e = (kb^2 / (a b), kc^2 / (b c))``.  The largest comes from
+    the trigonometric solution of the characteristic cubic (Smith, Commun. ACM
+    4 (1961) 168): with ``q = tr J / 3``, ``p^2 = (|J - q I|_F^2) / 6`` and
+    ``r = det((J - q I) / p) / 2``, ``lambda_3 = q + 2 p cos(acos(r) / 3)``,
+    well conditioned unless the two largest nearly coincide.  The other two are
+    the roots of ``x^2 - (tr J - lambda_3) x + det J / lambda_3`` with
+    ``det J = ka kb kc / (a b c)`` (a chain's stiffness determinant is the
+    product of its springs), the smaller one as a quotient so that it does not
+    cancel.  Plain arithmetic and ``casadi`` functions: floats and CasADi
+    symbols alike.
+    """
+    import casadi as ca
+
+    d1, d2, d3 = (ka + kb) / a, (kb + kc) / b, kc / c
+    e1, e2 = kb * kb / (a * b), kc * kc / (b * c)
+    trace = d1 + d2 + d3
+    det = ka * kb * kc / (a * b * c)
+    q = trace / 3
+    x1, x2, x3 = d1 - q, d2 - q, d3 - q
+    p = ca.sqrt((x1 * x1 + x2 * x2 + x3 * x3 + 2 * (e1 + e2)) / 6)
+    r = (x1 * x2 * x3 - x1 * e2 - x3 * e1) / (2 * p * p * p)
+    top = q + 2 * p * ca.cos(ca.acos(ca.fmin(ca.fmax(r, -1.0), 1.0)) / 3)
+    s, prod = trace - top, det / top
+    root = ca.sqrt(ca.fmax(s * s - 4 * prod, 0.0))
+    return 2 * prod / (s + root), (s + root) / 2, top
+
+
+def _chain3_stiffnesses(a: float, b: float, c: float, lam: tuple[float, float, float]
+                        ) -> list[tuple[float, float, float]]:
+    """Return every (ka, kb, kc) > 0 (N/m) giving the chain of :func:`_chain3_eigenvalues` ``lam``.
+
+    The characteristic polynomial of ``M^-1 K`` has the coefficients
+    ``c1 = (ka + kb) / a + (kb + kc) / b + kc / c``,
+    ``c2 = (ka kb + ka kc + kb kc) / (a b) + (ka + kb) kc / (a c) + kb kc / (b c)``
+    and ``c3 = ka kb kc / (a b c)``, which must equal the elementary symmetric
+    functions of ``lam``.  ``c1`` gives kc linearly in ka and kb; ``c2`` and
+    ``c3`` are then quadratics in kb whose resultant is a polynomial in ka of
+    degree at most six: its real roots, with kb from the common root and kc from
+    ``c1``, are polished by Newton's method on the three equations and kept if
+    all three stiffnesses are positive and the equations hold to 1e-10.  Solved
+    in units of the total mass and the mean eigenvalue, so that every number
+    is of order one.
+    """
+    mass, scale = a + b + c, sum(lam) / 3
+    a, b, c = a / mass, b / mass, c / mass
+    l1, l2, l3 = (x / scale for x in lam)
+    s1, s2, s3 = l1 + l2 + l3, l1 * l2 + l1 * l3 + l2 * l3, l1 * l2 * l3
+
+    def coefficients(k: np.ndarray) -> np.ndarray:
+        u, v, w = k
+        return np.array([(u + v) / a + (v + w) / b + w / c,
+                         (u * v + u * w + v * w) / (a * b) + (u + v) * w / (a * c)
+                         + v * w / (b * c),
+                         u * v * w / (a * b * c)])
+
+    def jacobian(k: np.ndarray) -> np.ndarray:
+        u, v, w = k
+        return np.array([
+            [1 / a, 1 / a + 1 / b, 1 / b + 1 / c],
+            [(v + w) / (a * b) + w / (a * c), (u + w) / (a * b) + w / (a * c) + w / (b * c),
+             (u + v) / (a * b) + (u + v) / (a * c) + v / (b * c)],
+            [v * w / (a * b * c), u * w / (a * b * c), u * v / (a * b * c)]])
+
+    def add(*terms: np.ndarray) -> np.ndarray:  # polynomials as ascending coefficients
+        out = np.zeros(max(t.size for t in terms))
+        for t in terms:
+            out[:t.size] += t
+        return out
+
+    mul, value = np.convolve, np.polynomial.polynomial.polyval
+    target = np.array([s1, s2, s3])
+    # kc = w0(ka) - beta kb from c1; then c2 = s2 and c3 = s3 are quadratics in kb with
+    # coefficients polynomial in ka: A2 kb^2 + A1 kb + A0 and B2 kb^2 + B1 kb + B0
+    g = 1 / b + 1 / c
+    beta = (1 / a + 1 / b) / g
+    w0 = np.array([s1 / g, -1 / (a * g)])
+    u = np.array([0.0, 1.0])
+    gamma = 1 / (a * b) + 1 / (a * c)
+    delta = gamma + 1 / (b * c)
+    a2 = np.array([-beta * delta])
+    a1 = add(u / (a * b), w0 * delta, -beta * gamma * u)
+    a0 = add(mul(w0, u) * gamma, np.array([-s2]))
+    b2, b1, b0 = -beta * u, mul(u, w0), np.array([-s3 * a * b * c])
+    # B2 (A-quadratic) - A2 (B-quadratic) = lin1 kb - lin0 = 0 at a common root, and the
+    # resultant of two quadratics is lin0^2 + lin1 (A1 B0 - A0 B1)
+    lin0 = add(mul(a2, b0), -mul(a0, b2))
+    lin1 = add(mul(b2, a1), -mul(a2, b1))
+    resultant = add(mul(lin0, lin0), mul(lin1, add(mul(a1, b0), -mul(a0, b1))))
+    found: list[np.ndarray] = []
+    for root in np.polynomial.polynomial.polyroots(np.trim_zeros(resultant, "b")):
+        if abs(root.imag) > 1e-6 * max(abs(root), 1e-12) or not 0 < root.real < a * s1:
+            continue
+        ka = root.real
+        den = value(ka, lin1)
+        if abs(den) > 1e-12:
+            candidates = [value(ka, lin0) / den]
+        else:  # kb is a double root of both: take the roots of the c2 quadratic
+            candidates = [x.real for x in np.polynomial.polynomial.polyroots(
+                [value(ka, a0), value(ka, a1), a2[0]])]
+        for kb in candidates:
+            k = np.array([ka, kb, value(ka, w0) - beta * kb])
+            for _ in range(30):
+                try:
+                    step = np.linalg.solve(jacobian(k), target - coefficients(k))
+                except np.linalg.LinAlgError:  # a singular Jacobian: a double root, keep k
+                    break
+                k = k + step
+                if np.all(np.abs(step) <= 1e-15 * np.abs(k)):
+                    break
+            residual = np.abs(coefficients(k) - target) / target
+            if (np.all(k > 0) and np.all(residual < 1e-10)
+                    and not any(np.allclose(k, f, rtol=1e-8, atol=0) for f in found)):
+                found.append(k)
+    return [tuple(float(x) * mass * scale for x in k) for k in found]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ThreeMassDamper(Damper):
+    """Three-mass chain damper: rail - k1 - m1 - k2 - m2 - k3 - m3, or reversed.
+
+    Attributes
+    ----------
+    m1, m2, m3 : float
+        Masses, kg.
+    k1, k2, k3 : float
+        Spring stiffnesses, N/m.
+    eta1, eta2, eta3 : float
+        Loss factors of k1, k2 and k3.
+    mounting : Mounting
+        ``M1_ON_RAIL``: rail - k1 - m1 - k2 - m2 - k3 - m3 (the default);
+        ``M3_ON_RAIL``: rail - k3 - m3 - k2 - m2 - k1 - m1 (as ``M2_ON_RAIL``
+        reverses the two-mass chain).
+    """
+
+    m1: float
+    m2: float
+    m3: float
+    k1: float
+    k2: float
+    k3: float
+    eta1: float
+    eta2: float
+    eta3: float
+    mounting: Mounting = Mounting.M1_ON_RAIL
+
+    model: ClassVar[str] = "three-mass"
+    mountings: ClassVar[tuple[Mounting, ...]] = (Mounting.M1_ON_RAIL, Mounting.M3_ON_RAIL)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mounting", _mounting(type(self), self.mounting))
+        self._check()
+
+    @classmethod
+    def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
+        """Return ``m1, m2, m3, k1, k2, k3, eta1, eta2, eta3``."""
+        return ("m1", "m2", "m3", "k1", "k2", "k3", "eta1", "eta2", "eta3")
+
+    def options(self) -> dict[str, str]:
+        """Return the mounting."""
+        return {"mounting": self.mounting.value}
+
+    @classmethod
+    def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
+        """Return the mounting's values and default."""
+        return {"mounting": (tuple(m.value for m in cls.mountings), Mounting.M1_ON_RAIL.value)}
+
+    @staticmethod
+    def _chain(mounting: Mounting) -> tuple[tuple[str, str, str], ...]:
+        """(mass, stiffness, loss factor) names from the rail outwards."""
+        order = (1, 2, 3) if mounting is Mounting.M1_ON_RAIL else (3, 2, 1)
+        return tuple((f"m{i}", f"k{i}", f"eta{i}") for i in order)
+
+    def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
+        """Rail - k1 - m1 - k2 - m2 - k3 - m3, or for ``M3_ON_RAIL`` the reverse order."""
+        chain = self._chain(self.mounting)
+        return (tuple(m for m, _, _ in chain),
+                tuple(Spring(i - 1 if i else RAIL, i, k, eta)
+                      for i, (_, k, eta) in enumerate(chain)))
+
+    def natural_frequency_expressions(self, values: Mapping[str, Any]) -> tuple[Any, Any, Any]:
+        """Return the three natural frequencies, Hz, ascending, in closed form.
+
+        The eigenvalues of ``M^-1/2 K M^-1/2`` by :func:`_chain3_eigenvalues`
+        (trigonometric cubic formula); floats or CasADi symbols.
+        """
+        import casadi as ca
+
+        v = {**self.values(), **values}
+        chain = self._chain(self.mounting)
+        lam = _chain3_eigenvalues(*(v[m] for m, _, _ in chain), *(v[k] for _, k, _ in chain))
+        return tuple(ca.sqrt(x) / (2 * math.pi) for x in lam)
+
+    @classmethod
+    def from_natural_frequencies(cls, frequencies: tuple[float, ...], *,
+                                 masses: Mapping[str, float], loss_factors: Mapping[str, float],
+                                 **options: Any) -> tuple[ThreeMassDamper, ...]:
+        """Return every damper with the blocked natural frequencies ``frequencies`` (three, Hz).
+
+        The inverse eigenvalue problem of the chain with the given masses
+        (``m1, m2, m3`` in ``masses``, ``eta1..eta3`` in ``loss_factors``, the
+        mounting in ``options``): up to six stiffness triples, found by
+        :func:`_chain3_stiffnesses`, ordered by decreasing k1.
+
+        Raises
+        ------
+        RailtuneError
+            If the frequencies are not three ascending positive numbers, or no
+            positive stiffnesses give them (spread them further apart).
+        """
+        if len(frequencies) != 3:
+            raise RailtuneError(f"a three-mass damper has three natural frequencies, got "
+                                f"{len(frequencies)}: {tuple(frequencies)!r} Hz")
+        f = tuple(check_positive("ThreeMassDamper", "frequency", x, "Hz") for x in frequencies)
+        if not f[0] < f[1] < f[2]:
+            raise RailtuneError(f"the natural frequencies of a three-mass damper must be "
+                                f"distinct and ascending, got {f!r} Hz")
+        mounting = _mounting(cls, options.get("mounting", Mounting.M1_ON_RAIL))
+        chain = cls._chain(mounting)
+        lam = tuple((2 * math.pi * x) ** 2 for x in f)
+        out = []
+        for ks in _chain3_stiffnesses(*(masses[m] for m, _, _ in chain), lam):
+            try:
+                out.append(cls(**{m: masses[m] for m, _, _ in chain},
+                               **{e: loss_factors[e] for _, _, e in chain},
+                               **{k: x for (_, k, _), x in zip(chain, ks, strict=True)},
+                               mounting=mounting))
+            except RailtuneError:  # a stiffness outside the plausible range: not a damper
+                continue
+        if not out:
+            raise RailtuneError(
+                f"no {mounting.value} three-mass damper with m1 = {masses['m1']} kg, m2 = "
+                f"{masses['m2']} kg, m3 = {masses['m3']} kg has natural frequencies "
+                f"{f[0]}, {f[1]} and {f[2]} Hz; spread them further apart")
+        return tuple(sorted(out, key=lambda d: -d.k1))
+
+
+_INDEXED = re.compile(r"(m|k|eta)([1-9][0-9]*)")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ParallelDamper(Damper):
+    """Independent absorbers side by side: each mass on its own spring to the rail.
+
+    ``k_d = sum_i k_i (1 + i eta_i) (-omega^2 m_i) / (k_i (1 + i eta_i) - omega^2 m_i)``.
+    Its parameters are ``m1..mn``, ``k1..kn`` and ``eta1..etan`` (1 <= n <= 6),
+    readable as attributes (``damper.k2``).
+
+    Attributes
+    ----------
+    masses : tuple of float
+        Absorber masses m_i, kg.
+    stiffnesses : tuple of float
+        Their springs' stiffnesses k_i, N/m.
+    loss_factors : tuple of float
+        Their springs' loss factors eta_i.
+    """
+
+    masses: tuple[float, ...]
+    stiffnesses: tuple[float, ...]
+    loss_factors: tuple[float, ...]
+
+    model: ClassVar[str] = "parallel"
+    max_absorbers: ClassVar[int] = 6
+
+    def __post_init__(self) -> None:
+        for name in ("masses", "stiffnesses", "loss_factors"):
+            object.__setattr__(self, name, tuple(float(x) for x in getattr(self, name)))
+        n = len(self.masses)
+        if not 1 <= n <= self.max_absorbers or len(self.stiffnesses) != n or len(
+                self.loss_factors) != n:
+            raise RailtuneError(
+                f"a parallel damper has 1 to {self.max_absorbers} absorbers, each with a mass, "
+                f"a stiffness and a loss factor; got {len(self.masses)} masses, "
+                f"{len(self.stiffnesses)} stiffnesses and {len(self.loss_factors)} loss factors")
+        self._check()
+
+    def __getattr__(self, name: str) -> float:
+        # m1..mn, k1..kn, eta1..etan read like the fields of the other models
+        if _INDEXED.fullmatch(name):
+            values = self.values()
+            if name in values:
+                return values[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @classmethod
+    def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
+        """Return ``m1..mn, k1..kn, eta1..etan`` for the n the ``keys`` give.
+
+        Keys other than ``m<i>``, ``k<i>`` and ``eta<i>`` (the model, say) are
+        ignored.  Called on a damper with ``keys`` None, returns its own names
+        (see :attr:`parameter_names`).
+
+        Raises
+        ------
+        RailtuneError
+            Unless the indices of each letter are exactly 1..n, the same n for
+            all three, with 1 <= n <= 6; naming what is missing.
+        """
+        if keys is None:
+            raise RailtuneError("a parallel damper's parameters follow from its keys (m1..mn, "
+                                "k1..kn, eta1..etan): pass them, or ask a damper for its "
+                                "parameter_names")
+        found: dict[str, set[int]] = {"m": set(), "k": set(), "eta": set()}
+        for key in keys:
+            match = _INDEXED.fullmatch(key)
+            if match:
+                found[match[1]].add(int(match[2]))
+        n = max(max(s, default=0) for s in found.values())
+        if n == 0:
+            raise RailtuneError("a parallel damper needs its absorbers' m1..mn (kg), k1..kn "
+                                "(N/m) and eta1..etan for some n from 1 to "
+                                f"{cls.max_absorbers}; none given")
+        if n > cls.max_absorbers:
+            raise RailtuneError(f"a parallel damper has at most {cls.max_absorbers} absorbers, "
+                                f"got indices up to {n}")
+        missing = [f"{letter}{i}" for letter in found for i in range(1, n + 1)
+                   if i not in found[letter]]
+        if missing:
+            need = "m1, k1 and eta1" if n == 1 else f"m1..m{n}, k1..k{n} and eta1..eta{n}"
+            raise RailtuneError(f"a parallel damper with {n} absorber{'s' * (n > 1)} needs "
+                                f"{need}; missing {', '.join(missing)}")
+        return cls._names(n)
+
+    @staticmethod
+    def _names(n: int) -> tuple[str, ...]:
+        return tuple(f"{letter}{i}" for letter in ("m", "k", "eta") for i in range(1, n + 1))
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """``m1..mn, k1..kn, eta1..etan`` for this damper's n absorbers."""
+        return self._names(len(self.masses))
+
+    def values(self) -> dict[str, float]:
+        """Return the parameters by name: ``m<i>``, ``k<i>``, ``eta<i>`` (SI units)."""
+        n = len(self.masses)
+        return dict(zip(self._names(n), (*self.masses, *self.stiffnesses, *self.loss_factors),
+                        strict=True))
+
+    def with_values(self, **values: float) -> ParallelDamper:
+        """Return a copy with the named parameters replaced (checked like any new damper)."""
+        unknown = set(values) - set(self.parameter_names)
+        if unknown:
+            raise RailtuneError(f"a parallel damper with {len(self.masses)} absorbers has no "
+                                f"parameter(s) {sorted(unknown)}; its parameters are "
+                                f"{', '.join(self.parameter_names)}")
+        return self.from_values({**self.values(), **values})
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, float], **options: str) -> ParallelDamper:
+        """Return the damper with parameters ``m1..mn``, ``k1..kn``, ``eta1..etan`` (SI)."""
+        if options:
+            raise RailtuneError(f"a parallel damper has no options, got {sorted(options)}")
+        names = cls.parameters_for(values)
+        unknown = set(values) - set(names)
+        if unknown:
+            raise RailtuneError(f"a parallel damper has no parameter(s) {sorted(unknown)}; its "
+                                f"parameters are {', '.join(names)}")
+        n = len(names) // 3
+        return cls(masses=tuple(values[f"m{i}"] for i in range(1, n + 1)),
+                   stiffnesses=tuple(values[f"k{i}"] for i in range(1, n + 1)),
+                   loss_factors=tuple(values[f"eta{i}"] for i in range(1, n + 1)))
+
+    def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
+        """Absorber i: rail - k<i> - m<i>."""
+        n = len(self.masses)
+        return (tuple(f"m{i}" for i in range(1, n + 1)),
+                tuple(Spring(RAIL, i - 1, f"k{i}", f"eta{i}") for i in range(1, n + 1)))
+
+    def natural_frequency_expressions(self, values: Mapping[str, Any]) -> tuple[Any, ...]:
+        """Return ``sqrt(k_i / m_i) / (2 pi)``, Hz, ascending, for floats or CasADi symbols.
+
+        Sorted by an odd-even transposition network of ``fmin``/``fmax``
+        comparators (n rounds sort n values): continuous, and differentiable
+        wherever no two absorbers share a frequency.
+        """
+        import casadi as ca
+
+        v = {**self.values(), **values}
+        n = len(self.masses)
+        f = [ca.sqrt(v[f"k{i}"] / v[f"m{i}"]) / (2 * math.pi) for i in range(1, n + 1)]
+        for sweep in range(n):
+            for i in range(sweep % 2, n - 1, 2):
+                f[i], f[i + 1] = ca.fmin(f[i], f[i + 1]), ca.fmax(f[i], f[i + 1])
+        return tuple(f)
+
+    @classmethod
+    def from_natural_frequencies(cls, frequencies: tuple[float, ...], *,
+                                 masses: Mapping[str, float], loss_factors: Mapping[str, float],
+                                 **options: Any) -> tuple[ParallelDamper, ...]:
+        """Return the dampers with absorbers at ``frequencies`` (Hz): ``k_i = m_i (2 pi f_i)^2``.
+
+        Absorber i has mass ``m<i>`` and loss factor ``eta<i>``; every distinct
+        assignment of the frequencies to the absorbers is one damper (absorbers
+        with equal mass and loss factor are interchangeable), the one giving
+        ``frequencies[i - 1]`` to absorber i first.
+        """
+        if options:
+            raise RailtuneError(f"a parallel damper has no options, got {sorted(options)}")
+        n = len(frequencies)
+        f = [check_positive("ParallelDamper", "frequency", x, "Hz") for x in frequencies]
+        try:
+            m = [masses[f"m{i}"] for i in range(1, n + 1)]
+            eta = [loss_factors[f"eta{i}"] for i in range(1, n + 1)]
+        except KeyError as exc:
+            raise RailtuneError(f"a parallel damper with {n} frequencies needs m1..m{n} and "
+                                f"eta1..eta{n}; missing {exc.args[0]}") from None
+        out, seen = [], set()
+        for order in itertools.permutations(range(n)):
+            key = tuple(sorted((m[i], eta[i], f[j]) for i, j in enumerate(order)))
+            if key not in seen:
+                seen.add(key)
+                out.append(cls(masses=tuple(m), loss_factors=tuple(eta),
+                               stiffnesses=tuple(m[i] * (2 * math.pi * f[j]) ** 2
+                                                 for i, j in enumerate(order))))
+        return tuple(out)
+
+    @classmethod
+    def realisable_targets(cls, frequencies: tuple[float, ...], *, masses: Mapping[str, float],
+                           loss_factors: Mapping[str, float], **options: Any
+                           ) -> tuple[tuple[float, ...], ...]:
+        """Return ``(frequencies,)``: independent absorbers can have any frequencies."""
+        return (tuple(float(f) for f in frequencies),)
+
+
 DAMPER_MODELS: Mapping[str, type[Damper]] = MappingProxyType({
-    cls.model: cls for cls in (TwoMassDamper, OneMassDamper)
+    cls.model: cls for cls in (TwoMassDamper, OneMassDamper, ThreeMassDamper,
+                                   ParallelDamper)
 })
 """The damper models by problem-file name: a new model is one class and one entry here."""
 

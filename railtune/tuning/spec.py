@@ -207,7 +207,7 @@ class TuningSpec:
     def damper(self, values: dict[str, float]):
         """Return the base damper with the free parameters set to ``values``."""
         base = self.scenarios[0].case.track.damper
-        return dataclasses.replace(base, **{k: float(v) for k, v in values.items()})
+        return base.with_values(**{k: float(v) for k, v in values.items()})
 
     def damper_from_scaled(self, z: np.ndarray):
         """Return the damper for scaled variables ``z`` (each in [0, 1])."""

@@ -10,10 +10,7 @@ import numpy as np
 
 from railtune.core.complexmath import complex_stiffness
 from railtune.core.errors import RailtuneError
-from railtune.model.dampers import (
-    OneMassDamper,
-    chain_stiffness,
-)
+from railtune.model.dampers import chain_stiffness
 from railtune.tuning.spec import TuningSpec
 
 
@@ -58,13 +55,19 @@ def fixed_or_bounds(spec: TuningSpec, name: str) -> tuple[float, float]:
     for v in spec.variables:
         if v.name == name:
             return v.lower, v.upper
-    value = getattr(spec.scenarios[0].case.track.damper, name)
+    value = spec.scenarios[0].case.track.damper.values()[name]
     return value, value
 
 
 def mass_names(damper) -> tuple[str, ...]:
-    """Names of the damper's masses."""
-    return ("m1",) if isinstance(damper, OneMassDamper) else ("m1", "m2")
+    """Names of the damper's masses in parameter order (m1, m2, ...), whatever the mounting."""
+    return tuple(n for n in damper.parameter_names if n in damper.mass_names)
+
+
+def loss_factor_names(damper) -> tuple[str, ...]:
+    """Names of the damper's loss factors in parameter order (eta1, eta2, ...)."""
+    return tuple(n for n in damper.parameter_names
+                 if damper.parameter_quantity(n) == "loss_factor")
 
 
 def mass_range(spec: TuningSpec) -> tuple[float, float]:
@@ -89,12 +92,16 @@ def frequency_span(spec: TuningSpec) -> tuple[float, float]:
         values.extend(spec.damper(dict(zip(names, corner, strict=True))).natural_frequencies())
     lo, hi = min(values), max(values)
     c = spec.constraints
-    if c.natural_frequency_low and c.natural_frequency_low[0] is not None:
-        lo = max(lo, c.natural_frequency_low[0])
-    one_mass = isinstance(spec.scenarios[0].case.track.damper, OneMassDamper)
-    top = c.natural_frequency_low if one_mass else c.natural_frequency_high
-    if top and top[1] is not None:
-        hi = min(hi, top[1])
+    # the bounds on the lowest and highest mode; a damper with one mode has both on it
+    single = len(spec.scenarios[0].case.track.damper.mass_names) == 1
+    bottom = [c.natural_frequency_low, *([c.natural_frequency_high] if single else [])]
+    top = [c.natural_frequency_high, *([c.natural_frequency_low] if single else [])]
+    for bounds in bottom:
+        if bounds and bounds[0] is not None:
+            lo = max(lo, bounds[0])
+    for bounds in top:
+        if bounds and bounds[1] is not None:
+            hi = min(hi, bounds[1])
     return lo, max(hi, lo * 1.01)
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 
@@ -11,11 +10,7 @@ import scipy.linalg
 import scipy.optimize
 
 from railtune.core.errors import RailtuneError
-from railtune.model.dampers import (
-    OneMassDamper,
-    TwoMassDamper,
-)
-from railtune.tuning.relaxation.grid import fixed_or_bounds, mass_names
+from railtune.tuning.relaxation.grid import fixed_or_bounds, loss_factor_names, mass_names
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
 
@@ -70,54 +65,80 @@ def fit_masses(spec: TuningSpec, masses: dict[str, float]) -> dict[str, float]:
     return out
 
 
-def min_ratio(ma: float, mb: float) -> float:
-    """Smallest f_high / f_low of a chain rail - ka - ma - kb - mb (equal roots)."""
-    mu = 1 + mb / ma
-    x = (2 * mu - 1) + math.sqrt((2 * mu - 1) ** 2 - 1)
-    return math.sqrt(x)
+def target_sets(spec: TuningSpec, targets: tuple[float, ...], masses: dict[str, float],
+                etas: dict[str, float]) -> list[tuple[float, ...]]:
+    """Realisable natural frequencies (Hz) near ``targets`` and inside the frequency bounds.
 
-
-def target_pairs(spec: TuningSpec, f_low: float, f_high: float, ma: float, mb: float
-                  ) -> list[tuple[float, float]]:
-    """Realisable (f_low, f_high) near the targets and inside the frequency bounds."""
+    The lowest target is moved into the bounds on the lowest mode and the
+    highest into those on the highest; if the model cannot have them with
+    ``masses`` its :meth:`~railtune.model.dampers.Damper.realisable_targets`
+    spreads them, and the first spread set inside the bounds is kept.
+    """
+    base = spec.scenarios[0].case.track.damper
     c = spec.constraints
     lo_b, hi_b = c.natural_frequency_low, c.natural_frequency_high
-    f_low, f_high = clip_into(f_low, lo_b), clip_into(f_high, hi_b)
-    ratio = min_ratio(ma, mb) * 1.001
-    if f_high / f_low >= ratio:
-        return [(f_low, f_high)]
-    g = math.sqrt(f_low * f_high)
-    options = [(g / math.sqrt(ratio), g * math.sqrt(ratio)), (f_low, f_low * ratio),
-               (f_high / ratio, f_high)]
-    return [(a, b) for a, b in options
-            if clip_into(a, lo_b) == a and clip_into(b, hi_b) == b][:1]
+    targets = (clip_into(targets[0], lo_b), *targets[1:])
+    targets = (*targets[:-1], clip_into(targets[-1], hi_b))
+    options = type(base).realisable_targets(targets, masses=masses, loss_factors=etas,
+                                            **base.options())
+    return [t for t in options
+            if clip_into(t[0], lo_b) == t[0] and clip_into(t[-1], hi_b) == t[-1]][:1]
 
 
 def loss_factors(spec: TuningSpec, damper) -> dict[str, float]:
     """Return the damper's loss factors, free ones at their midpoint."""
     free = {v.name: v for v in spec.variables}
-    names = ("eta1",) if isinstance(damper, OneMassDamper) else ("eta1", "eta2")
-    return {n: free[n].midpoint if n in free else getattr(damper, n) for n in names}
+    values = damper.values()
+    return {n: free[n].midpoint if n in free else values[n] for n in loss_factor_names(damper)}
 
 
 def project_into_box(spec: TuningSpec, damper):
     """Return the spec's damper with the free parameters of ``damper`` clipped."""
-    return spec.damper({v.name: float(np.clip(getattr(damper, v.name), v.lower, v.upper))
+    values = damper.values()
+    return spec.damper({v.name: float(np.clip(values[v.name], v.lower, v.upper))
                         for v in spec.variables})
 
 
-def mass_options(spec: TuningSpec, total: float, midpoint, splits: tuple[float, ...]
+def mass_splits(n: int, levels: tuple[float, ...]) -> list[tuple[float, ...]]:
+    """Shares of the total mass to try for ``n`` masses (each split sums to one).
+
+    ``levels`` are the first mass's shares for two masses (the second takes
+    the rest); for ``n`` masses they scale by ``2 / n`` about the even split.
+    Up to three masses every combination of levels for the first ``n - 1``
+    masses is tried, the last taking the rest (if at least the smallest
+    level); beyond, one mass at a time with the others sharing the rest
+    evenly, so that the count stays linear in ``n``.  One mass takes it all.
+    """
+    if n == 1:
+        return [(1.0,)]
+    shares = [level * 2 / n for level in levels]
+    least = min(shares) * (1 - 1e-9)
+    if n <= 3:
+        firsts = list(itertools.product(shares, repeat=n - 1))
+    else:
+        firsts = [tuple(s if j == i else (1 - s) / (n - 1) for j in range(n - 1))
+                  for i in range(n - 1) for s in shares]
+    out = []
+    for first in firsts:
+        split = (*first, 1 - sum(first))
+        if split[-1] >= least and split not in out:
+            out.append(split)
+    return out
+
+
+def mass_options(spec: TuningSpec, total: float, midpoint, levels: tuple[float, ...]
                   ) -> list[dict[str, float]]:
-    """Damper masses to try: fixed ones, or ``total`` split as ``splits`` (m1 share)."""
+    """Damper masses to try: fixed ones, or ``total`` split by :func:`mass_splits`."""
     base = spec.scenarios[0].case.track.damper
     names = mass_names(base)
     if not any(v.name in names for v in spec.variables):
-        return [{n: getattr(base, n) for n in names}]
-    if len(names) == 1:
-        options = [{"m1": total}, {"m1": midpoint.m1}]
-    else:
-        options = [{"m1": total * r, "m2": total * (1 - r)} for r in splits]
-        options.append({"m1": midpoint.m1, "m2": midpoint.m2})
+        values = base.values()
+        return [{n: values[n] for n in names}]
+    options = [dict(zip(names, (*(total * s for s in split[:-1]),
+                                total * (1 - sum(split[:-1]))), strict=True))
+               for split in mass_splits(len(names), levels)]
+    mid = midpoint.values()
+    options.append({n: mid[n] for n in names})
     return [fit_masses(spec, m) for m in options]
 
 
@@ -132,79 +153,114 @@ def eta_options(spec: TuningSpec) -> list[dict[str, float]]:
 
 
 def build_dampers(spec: TuningSpec, targets: tuple[float, ...], masses: dict[str, float],
-           etas: dict[str, float]) -> list:
+                  etas: dict[str, float]) -> list:
     """Dampers with blocked-rail natural frequencies ``targets`` (Hz), projected on the box.
 
-    The targets are first moved into the natural-frequency bounds (and, for a
-    two-mass damper, spread until the chain can have them); the stiffnesses
-    then follow from the masses.
+    The targets are first moved into the natural-frequency bounds (and spread
+    until the model can have them, :func:`target_sets`); the stiffnesses then
+    follow from the masses by the model's ``from_natural_frequencies`` (every
+    solution).
     """
     base = spec.scenarios[0].case.track.damper
-    if isinstance(base, OneMassDamper):
-        f = clip_into(targets[0], spec.constraints.natural_frequency_low)
-        return [project_into_box(spec, OneMassDamper(k1=masses["m1"] * (2 * math.pi * f) ** 2,
-                                             **masses, **etas))]
-    placed = dataclasses.replace(base, **masses)
-    ma, mb = (placed.values()[m] for m in placed.mass_names)
+    model = type(base)
     out = []
-    for f_low, f_high in target_pairs(spec, targets[0], targets[-1], ma, mb):
+    for t in target_sets(spec, targets, masses, etas):
         try:
-            dampers = TwoMassDamper.from_frequency_pair(
-                f_low=f_low, f_high=f_high, **masses, **etas, mounting=base.mounting)
+            dampers = model.from_natural_frequencies(t, masses=masses, loss_factors=etas,
+                                                     **base.options())
         except RailtuneError:
             continue
         out += [project_into_box(spec, d) for d in dampers]
     return out
 
 
+def cluster_targets(clusters: list[tuple[float, float]], n: int, midpoint_hz: tuple[float, ...]
+                    ) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+    """Target natural frequencies (Hz, ascending) and cumulative modal-mass shares.
+
+    Each ``n`` of the ``max(n + 1, 3)`` heaviest clusters, in frequency order,
+    with the shares ``sum(m[:r + 1]) / sum(m)``, r < n - 1.  With fewer
+    clusters than modes: the heaviest cluster split over ``f 1.5^t``, t evenly
+    in [-1, 1], beside the others, and the midpoint damper's modes with its
+    lowest and highest pulled out to the clusters; both with even shares.
+    """
+    out = []
+    for combo in itertools.combinations(clusters[:max(n + 1, 3)], n):
+        ordered = sorted(combo)
+        weights = [m for _, m in ordered]
+        out.append((tuple(f for f, _ in ordered),
+                    tuple(sum(weights[:r + 1]) / sum(weights) for r in range(n - 1))))
+    if 0 < len(clusters) < n:
+        even = tuple((r + 1) / n for r in range(n - 1))
+        (f, _), rest = clusters[0], clusters[1:]
+        steps = np.linspace(-1.0, 1.0, n - len(rest))
+        split = [f * 1.5 ** t if t >= 0 else f / 1.5 ** -t for t in steps]
+        out.append((tuple(sorted([*split, *(g for g, _ in rest)])), even))
+        freqs = sorted(g for g, _ in clusters)
+        mid = sorted(midpoint_hz)
+        out.append(((min(freqs[0], mid[0]), *mid[1:-1], max(freqs[-1], mid[-1])), even))
+    return out
+
+
+def modal_mismatch(modal: np.ndarray, shares: tuple[float, ...]) -> float:
+    """Distance of a damper's cumulative modal-mass shares (modes ascending) from ``shares``."""
+    return sum(abs(modal[:r + 1].sum() / modal.sum() - share) for r, share in enumerate(shares))
+
+
 def cluster_candidates(spec: TuningSpec, clusters, total: float, midpoint) -> list:
     """Dampers whose modes sit at the dominant clusters of the relaxed weights.
 
-    A two-mass damper takes each pair of the three heaviest clusters as
-    (f_low, f_high); with free masses the splits whose modal masses best match
-    the clusters' are kept.  A single cluster is paired with the midpoint's
-    other mode, or split in two around it.
+    A damper with n modes takes each n of the heaviest clusters as its natural
+    frequencies (:func:`cluster_targets`); of the mass splits (free masses)
+    and the model's solutions for each, the two whose modal masses best match
+    the clusters' are kept.
     """
     base = spec.scenarios[0].case.track.damper
     etas = loss_factors(spec, base)
-    if isinstance(base, OneMassDamper):
-        return [d for f, _ in clusters[:3]
-                for masses in mass_options(spec, total, midpoint, ())
-                for d in build_dampers(spec, (f,), masses, etas)]
-    pairs = []
-    for a, b in itertools.combinations(clusters[:3], 2):
-        (f_low, m_low), (f_high, m_high) = sorted([a, b])
-        pairs.append((f_low, f_high, m_low / (m_low + m_high)))
-    if len(clusters) == 1:
-        f = clusters[0][0]
-        low, high = midpoint.natural_frequencies()
-        pairs += [(f / 1.5, f * 1.5, 0.5), (min(f, low), max(f, high), 0.5)]
-    free_mass = any(v.name in ("m1", "m2") for v in spec.variables)
+    n = len(base.mass_names)
     out = []
-    for f_low, f_high, low_share in pairs:
+    for targets, shares in cluster_targets(clusters, n, midpoint.natural_frequencies()):
         scored = []
         for masses in mass_options(spec, total, midpoint, (0.2, 0.35, 0.5, 0.65, 0.8)):
-            for d in build_dampers(spec, (f_low, f_high), masses, etas):
-                modal = d.modes()[1]
-                scored.append((abs(modal[0] / modal.sum() - low_share), d))
+            for d in build_dampers(spec, targets, masses, etas):
+                scored.append((modal_mismatch(d.modes()[1], shares), d))
         scored.sort(key=lambda s: s[0])
-        out += [d for _, d in (scored[:2] if free_mass else scored)]
+        out += [d for _, d in scored[:2]]
     return out
+
+
+def screen_count(n: int, free_mass: bool, options: int) -> int:
+    """Frequencies on the screen's log grid for ``n`` modes and ``options`` mass splits.
+
+    As many target sets times mass splits as the two-mass screen has: 16
+    frequencies (120 pairs) with four mass options when masses are free, 24
+    (276 pairs) when they are fixed.
+    """
+    budget = math.comb(16, 2) * 4 if free_mass else math.comb(24, 2)
+    count = n
+    while math.comb(count + 1, n) * options <= budget:
+        count += 1
+    return max(count, n)
 
 
 def screen_candidates(spec: TuningSpec, grid_hz: np.ndarray, total: float, midpoint
                        ) -> list:
-    """Dampers with modes on a coarse frequency grid: every pair, masses and loss factors."""
+    """Dampers with modes on a coarse frequency grid: every n of it, masses and loss factors.
+
+    A damper with one mode takes every grid frequency.
+    """
     base = spec.scenarios[0].case.track.damper
-    free_mass = any(v.name in ("m1", "m2") for v in spec.variables)
-    freqs = np.geomspace(grid_hz[0], grid_hz[-1], 16 if free_mass else 24)
-    if isinstance(base, OneMassDamper):
+    names = mass_names(base)
+    n = len(names)
+    free_mass = any(v.name in names for v in spec.variables)
+    masses = mass_options(spec, total, midpoint, (0.25, 0.5, 0.75))
+    if n == 1:
         targets = [(f,) for f in np.geomspace(grid_hz[0], grid_hz[-1], grid_hz.size)]
     else:
-        targets = list(itertools.combinations(freqs, 2))
-    return [d for masses in mass_options(spec, total, midpoint, (0.25, 0.5, 0.75))
-            for etas in eta_options(spec) for t in targets
-            for d in build_dampers(spec, t, masses, etas)]
+        freqs = np.geomspace(grid_hz[0], grid_hz[-1], screen_count(n, free_mass, len(masses)))
+        targets = list(itertools.combinations(freqs, n))
+    return [d for m in masses for etas in eta_options(spec) for t in targets
+            for d in build_dampers(spec, t, m, etas)]
 
 
 def aggregate_merit(spec: TuningSpec, values: list[float]) -> float:
@@ -226,8 +282,9 @@ def linear_merit(spec: TuningSpec, lins: list[Linearisation], damper) -> float:
 
 def candidate_key(spec: TuningSpec, damper) -> tuple[float, ...]:
     """Key telling candidates apart: their rounded (log) free parameters."""
-    return tuple(round(math.log(getattr(damper, v.name)) if v.log else getattr(damper, v.name),
-                       7) for v in spec.variables)
+    values = damper.values()
+    return tuple(round(math.log(values[v.name]) if v.log else values[v.name], 7)
+                 for v in spec.variables)
 
 
 def distinct_feasible(spec: TuningSpec, dampers: list) -> list:
