@@ -62,6 +62,7 @@ __all__ = [
     "FETrack",
     "RailBeam",
     "beam_element",
+    "damper_chains",
     "semi_infinite_stiffness",
 ]
 
@@ -142,6 +143,45 @@ class Chain:
 
     links: tuple[tuple[float, float, float], ...]
     ground: tuple[float, float] | None = None
+
+
+def damper_chains(damper: object) -> tuple[Chain, ...]:
+    """Return the chains of springs and masses that model a railtune damper.
+
+    Only the damper's raw parameters (masses, stiffnesses, loss factors and
+    the mounting) are read; which end of a chain hangs on the rail is spelled
+    out here, independently of railtune's own layout:
+
+    * one-mass: rail - k1 - m1;
+    * two-mass: rail - k1 - m1 - k2 - m2 (``m1-on-rail``) or rail - k2 - m2 -
+      k1 - m1 (``m2-on-rail``);
+    * three-mass: rail - k1 - m1 - k2 - m2 - k3 - m3 (``m1-on-rail``) or rail -
+      k3 - m3 - k2 - m2 - k1 - m1 (``m3-on-rail``);
+    * parallel: one chain rail - k_i - m_i per absorber, all at the same node.
+    """
+    from railtune.model.dampers import (
+        Mounting,
+        OneMassDamper,
+        ParallelDamper,
+        ThreeMassDamper,
+        TwoMassDamper,
+    )
+
+    def link(i: int) -> tuple[float, float, float]:
+        return (getattr(damper, f"k{i}"), getattr(damper, f"eta{i}"), getattr(damper, f"m{i}"))
+
+    if isinstance(damper, OneMassDamper):
+        return (Chain(links=(link(1),)),)
+    if isinstance(damper, TwoMassDamper):
+        order = {Mounting.M1_ON_RAIL: (1, 2), Mounting.M2_ON_RAIL: (2, 1)}[damper.mounting]
+        return (Chain(links=tuple(link(i) for i in order)),)
+    if isinstance(damper, ThreeMassDamper):
+        order = {Mounting.M1_ON_RAIL: (1, 2, 3), Mounting.M3_ON_RAIL: (3, 2, 1)}[damper.mounting]
+        return (Chain(links=tuple(link(i) for i in order)),)
+    if isinstance(damper, ParallelDamper):
+        return tuple(Chain(links=((k, eta, m),)) for m, k, eta in zip(
+            damper.masses, damper.stiffnesses, damper.loss_factors, strict=True))
+    raise TypeError(f"no FE model for damper {damper!r}")
 
 
 def beam_element(
@@ -453,7 +493,6 @@ class FETrack:
         element, degree
             The Timoshenko element, see :func:`beam_element`.
         """
-        from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
         from railtune.model.rail import BeamTheory
 
         rail = track.rail
@@ -475,20 +514,9 @@ class FETrack:
             ground=(s.ballast_stiffness, s.ballast_loss_factor),
         )
         attachments = [(i * d, sleeper) for i in range(n)]
-        damper = track.damper
-        if damper is not None:
-            if isinstance(damper, TwoMassDamper):
-                first = (damper.k1, damper.eta1, damper.m1)
-                second = (damper.k2, damper.eta2, damper.m2)
-                if damper.mounting is Mounting.M1_ON_RAIL:
-                    chain = Chain(links=(first, second))
-                else:
-                    chain = Chain(links=(second, first))
-            elif isinstance(damper, OneMassDamper):
-                chain = Chain(links=((damper.k1, damper.eta1, damper.m1),))
-            else:
-                raise TypeError(f"no FE model for damper {damper!r}")
-            attachments += [((i + 0.5) * d, chain) for i in range(n - 1)]
+        if track.damper is not None:
+            chains = damper_chains(track.damper)
+            attachments += [((i + 0.5) * d, chain) for i in range(n - 1) for chain in chains]
         over = d if overhang is None else float(overhang)
         return cls(
             beam=beam,

@@ -37,7 +37,13 @@ from fe_model import (
 from paper_values import PAPER_DAMPER as PAPER_DAMPER_VALUES
 from paper_values import PAPER_RAIL, PAPER_SUPPORT, SPACING
 
-from railtune.model.dampers import Mounting, OneMassDamper, TwoMassDamper
+from railtune.model.dampers import (
+    Mounting,
+    OneMassDamper,
+    ParallelDamper,
+    ThreeMassDamper,
+    TwoMassDamper,
+)
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
@@ -49,6 +55,12 @@ RAIL = PAPER_RAIL
 SUPPORT = Support(**PAPER_SUPPORT)
 PAPER_DAMPER = TwoMassDamper(**PAPER_DAMPER_VALUES)
 ONE_MASS = OneMassDamper(m1=7.164, k1=100e6, eta1=0.3)
+# the paper's 7.164 kg in three masses (modes 195, 483, 1147 Hz; reversed 137, 569, 1390 Hz)
+# and in three absorbers (252, 551, 1194 Hz)
+THREE_MASS = ThreeMassDamper(m1=2.0, m2=2.5, m3=2.664, k1=80e6, k2=20e6, k3=6e6,
+                             eta1=0.3, eta2=0.2, eta3=0.25)
+PARALLEL = ParallelDamper(masses=(2.0, 2.5, 2.664), stiffnesses=(5e6, 30e6, 150e6),
+                          loss_factors=(0.3, 0.2, 0.25))
 
 # 50-2000 Hz, log-spaced, plus a dense band around the pinned-pinned resonance.
 FREQ = np.union1d(np.geomspace(50.0, 2000.0, 100), np.linspace(900.0, 1060.0, 33))
@@ -287,6 +299,10 @@ def test_mesh_refinement_interdependent_element() -> None:
 CASES = {
     "m2-on-rail": dict(damper=dataclasses.replace(PAPER_DAMPER, mounting=Mounting.M2_ON_RAIL)),
     "one-mass": dict(damper=ONE_MASS),
+    "three-mass-m1-on-rail": dict(damper=THREE_MASS),
+    "three-mass-m3-on-rail": dict(damper=dataclasses.replace(THREE_MASS,
+                                                             mounting=Mounting.M3_ON_RAIL)),
+    "parallel-3": dict(damper=PARALLEL),
     "force-over-sleeper": dict(damper=PAPER_DAMPER, force="sleeper"),
     "force-off-centre": dict(damper=PAPER_DAMPER, force="off-centre"),
     "rail-loss-0.02": dict(damper=PAPER_DAMPER, loss_factor=0.02),
@@ -319,6 +335,8 @@ def test_track_variants(case: str) -> None:
     err = compare(tr, FREQ, x0, response, elements_per_bay=per_bay)
     report(case, err, FREQ)
     assert err.max() < TIGHT
+    if isinstance(damper, (ThreeMassDamper, ParallelDamper)):
+        assert err.max() < 1e-5  # measured 6.3e-6 at 2 kHz, as for the two-mass damper
 
 
 @pytest.mark.parametrize("damped", [False, True], ids=["bare", "paper-damper"])
@@ -338,3 +356,20 @@ def test_above_cut_on(damped: bool) -> None:
     err = compare(tr, frequency, x0, response, elements_per_bay=16, degree=4)
     report(f"above cut-on, {'damped' if damped else 'bare'}", err, frequency)
     assert err.max() < TIGHT
+
+
+MULTI_MASS = {name: CASES[name]["damper"]
+              for name in ("three-mass-m1-on-rail", "three-mass-m3-on-rail", "parallel-3")}
+
+
+@pytest.mark.parametrize("name", list(MULTI_MASS))
+def test_multi_mass_dampers_wave_engine_equals_the_dense_solve(name: str) -> None:
+    """The wave engine against the dense eq-(35) solve, three-mass and parallel dampers."""
+    tr = track(16, MULTI_MASS[name])
+    x0 = tr.centre_mid_bay
+    response = [x0, x0 + 3 * SPACING, x0 - 2.5 * SPACING]
+    wave = tr.receptance(FREQ, x0, response)
+    dense = tr.receptance(FREQ, x0, response, method="dense")
+    err = relative_error(dense, wave)
+    report(f"{name}: wave vs dense", err, FREQ)
+    assert err.max() < 1e-9

@@ -38,6 +38,9 @@ def example(kind=None, damper=None, constraints=None, scenarios=None, aggregate=
 FREE_K = {"min": 1e6, "max": 300e6}
 TWO_MASS = {"model": "two-mass", "mounting": "m1-on-rail", "m1": 3.65, "m2": 3.514,
             "k1": FREE_K, "k2": FREE_K, "eta1": 0.35, "eta2": 0.25}
+FREE_M = {"min": 0.3, "max": 5.0}
+THREE_MASS = {"model": "three-mass", "m1": 2.0, "m2": 2.5, "m3": 2.664, "k1": FREE_K,
+              "k2": FREE_K, "k3": FREE_K, "eta1": 0.35, "eta2": 0.25, "eta3": 0.25}
 
 CASES = {
     "peak": {},
@@ -56,9 +59,21 @@ CASES = {
     "two-scenarios-mean": {"kind": "band-average", "aggregate": "mean",
                            "scenarios": [{"name": "595 mm"},
                                          {"name": "544 mm", "support": {"spacing": 0.544}}]},
+    "three-mass-frequency-bound": {"kind": "band-level", "damper": THREE_MASS,
+                                   "constraints": {"natural_frequency_high": {"min": 1500.0}}},
+    "three-mass-free-masses": {"kind": "band-level",
+                               "damper": {**THREE_MASS, "mounting": "m3-on-rail",
+                                          **dict.fromkeys(("m1", "m2", "m3"), FREE_M)},
+                               "constraints": {"total_mass_max": 6.0}},
+    "parallel-free-masses": {"kind": "band-level",
+                             "damper": {"model": "parallel", "k1": FREE_K, "k2": FREE_K,
+                                        "k3": FREE_K, "eta1": 0.35, "eta2": 0.25, "eta3": 0.25,
+                                        **dict.fromkeys(("m1", "m2", "m3"), FREE_M)},
+                             "constraints": {"total_mass_max": 6.0}},
 }
 # the midpoint must not beat the relaxation on these (the brief's acceptance cases)
-MUST_BEAT_MIDPOINT = ("band-average", "band-level", "one-mass", "free-masses")
+MUST_BEAT_MIDPOINT = ("band-average", "band-level", "one-mass", "free-masses",
+                      "three-mass-free-masses", "parallel-free-masses")
 
 
 def passive(damper) -> bool:

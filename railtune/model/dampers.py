@@ -209,8 +209,9 @@ class Damper(ABC):
         ``(frequencies,)`` if :meth:`from_natural_frequencies` finds a damper
         with ``masses``; otherwise the sets spread out in log frequency about
         their geometric centre, above the lowest and below the highest (in that
-        order), each by the least factor of 1.25, 1.5, 2, 3, 5 that a damper can
-        have: the modes of a chain of masses cannot lie arbitrarily close.
+        order), each by about the least factor a damper can have (the first
+        power of 1.5 that works, refined by four bisections in log; up to a span
+        of 1000): the modes of a chain of masses cannot lie arbitrarily close.
         Models that know their limit in closed form override this.
         """
         frequencies = tuple(float(f) for f in frequencies)
@@ -231,11 +232,18 @@ class Damper(ABC):
             logs = logs.mean() + np.linspace(-0.05, 0.05, logs.size)
         out = []
         for anchor in (logs.mean(), logs[0], logs[-1]):
-            for factor in (1.25, 1.5, 2.0, 3.0, 5.0):
-                spread = tuple(float(f) for f in np.exp(anchor + factor * (logs - anchor)))
-                if realisable(spread):
-                    out.append(spread)
-                    break
+            def spread(factor: float, anchor: float = anchor) -> tuple[float, ...]:
+                return tuple(float(f) for f in np.exp(anchor + factor * (logs - anchor)))
+
+            low, high = 1.0, 1.5
+            while high * np.ptp(logs) <= math.log(1e3) and not realisable(spread(high)):
+                low, high = high, high * 1.5
+            if high * np.ptp(logs) > math.log(1e3):
+                continue
+            for _ in range(4):
+                middle = math.sqrt(low * high)
+                low, high = (low, middle) if realisable(spread(middle)) else (middle, high)
+            out.append(spread(high))
         return tuple(out)
 
     # -- parameters ---------------------------------------------------------------------
@@ -302,8 +310,13 @@ class Damper(ABC):
         return self.layout()[0]
 
     def _check(self) -> None:
+        masses, springs = self.layout()
+        quantities = {**dict.fromkeys(masses, "damper_mass"),
+                      **{s.stiffness: "damper_stiffness" for s in springs},
+                      **{s.loss_factor: "loss_factor" for s in springs}}
         for name, value in self.values().items():
-            check_quantity(type(self).__name__, name, value, self.quantity(name))
+            quantity = quantities[name] if name in quantities else self.quantity(name)
+            check_quantity(type(self).__name__, name, value, quantity)
 
     @property
     def total_mass(self) -> float:
@@ -753,13 +766,13 @@ def _chain3_stiffnesses(a: float, b: float, c: float, lam: tuple[float, float, f
                 [value(ka, a0), value(ka, a1), a2[0]])]
         for kb in candidates:
             k = np.array([ka, kb, value(ka, w0) - beta * kb])
-            for _ in range(30):
+            for _ in range(8):  # quadratic convergence from a root already close
                 try:
                     step = np.linalg.solve(jacobian(k), target - coefficients(k))
                 except np.linalg.LinAlgError:  # a singular Jacobian: a double root, keep k
                     break
                 k = k + step
-                if np.all(np.abs(step) <= 1e-15 * np.abs(k)):
+                if np.all(np.abs(step) <= 1e-13 * np.abs(k)):
                     break
             residual = np.abs(coefficients(k) - target) / target
             if (np.all(k > 0) and np.all(residual < 1e-10)

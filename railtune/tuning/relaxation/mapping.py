@@ -10,7 +10,12 @@ import scipy.linalg
 import scipy.optimize
 
 from railtune.core.errors import RailtuneError
-from railtune.tuning.relaxation.grid import fixed_or_bounds, loss_factor_names, mass_names
+from railtune.tuning.relaxation.grid import (
+    fixed_or_bounds,
+    frequency_span,
+    loss_factor_names,
+    mass_names,
+)
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
 
@@ -174,8 +179,8 @@ def build_dampers(spec: TuningSpec, targets: tuple[float, ...], masses: dict[str
     return out
 
 
-def cluster_targets(clusters: list[tuple[float, float]], n: int, midpoint_hz: tuple[float, ...]
-                    ) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+def cluster_targets(clusters: list[tuple[float, float]], n: int, midpoint_hz: tuple[float, ...],
+                    top_hz: float) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
     """Target natural frequencies (Hz, ascending) and cumulative modal-mass shares.
 
     Each ``n`` of the ``max(n + 1, 3)`` heaviest clusters, in frequency order,
@@ -183,13 +188,23 @@ def cluster_targets(clusters: list[tuple[float, float]], n: int, midpoint_hz: tu
     clusters than modes: the heaviest cluster split over ``f 1.5^t``, t evenly
     in [-1, 1], beside the others, and the midpoint damper's modes with its
     lowest and highest pulled out to the clusters; both with even shares.
+
+    From three modes on, a damper may also park its highest mode, massless, at
+    ``top_hz`` (just below the highest natural frequency the box reaches) and
+    put the others on each ``n - 1`` of the ``n`` heaviest clusters: a chain
+    whose relaxed weights need fewer modes than it has then stiffens a spring
+    instead of wasting a mode in the band.  (Two masses keep the candidates
+    above: their single-cluster sets already pair a cluster with a far mode.)
     """
-    out = []
-    for combo in itertools.combinations(clusters[:max(n + 1, 3)], n):
-        ordered = sorted(combo)
+    def with_shares(chosen: list[tuple[float, float]]) -> tuple[tuple[float, ...],
+                                                               tuple[float, ...]]:
+        ordered = sorted(chosen)
         weights = [m for _, m in ordered]
-        out.append((tuple(f for f, _ in ordered),
-                    tuple(sum(weights[:r + 1]) / sum(weights) for r in range(n - 1))))
+        return (tuple(f for f, _ in ordered),
+                tuple(sum(weights[:r + 1]) / sum(weights) for r in range(len(ordered) - 1)))
+
+    out = [with_shares(list(combo))
+           for combo in itertools.combinations(clusters[:max(n + 1, 3)], n)]
     if 0 < len(clusters) < n:
         even = tuple((r + 1) / n for r in range(n - 1))
         (f, _), rest = clusters[0], clusters[1:]
@@ -199,6 +214,10 @@ def cluster_targets(clusters: list[tuple[float, float]], n: int, midpoint_hz: tu
         freqs = sorted(g for g, _ in clusters)
         mid = sorted(midpoint_hz)
         out.append(((min(freqs[0], mid[0]), *mid[1:-1], max(freqs[-1], mid[-1])), even))
+    if n >= 3:
+        for combo in itertools.combinations(clusters[:n], n - 1):
+            if max(f for f, _ in combo) < top_hz / 1.05:
+                out.append(with_shares([*combo, (top_hz / 1.001, 0.0)]))
     return out
 
 
@@ -218,8 +237,9 @@ def cluster_candidates(spec: TuningSpec, clusters, total: float, midpoint) -> li
     base = spec.scenarios[0].case.track.damper
     etas = loss_factors(spec, base)
     n = len(base.mass_names)
+    top = frequency_span(spec)[1] if n >= 3 else math.inf
     out = []
-    for targets, shares in cluster_targets(clusters, n, midpoint.natural_frequencies()):
+    for targets, shares in cluster_targets(clusters, n, midpoint.natural_frequencies(), top):
         scored = []
         for masses in mass_options(spec, total, midpoint, (0.2, 0.35, 0.5, 0.65, 0.8)):
             for d in build_dampers(spec, targets, masses, etas):
