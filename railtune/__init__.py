@@ -13,7 +13,8 @@ receptance(problem)     -> ReceptanceResult (frequency Hz, x m, values m/N)
 decay_rate(problem)     -> DecayRateResult (EN 15461, dB/m per band)
 solve(problem)          -> SolveResult (tuned damper, status, metrics, receptances)
 
-Components for use in code: Rail, Support, TwoMassDamper, OneMassDamper, Track.
+Components for use in code: Rail, Support, TwoMassDamper, OneMassDamper,
+ThreeMassDamper, ParallelDamper, Track.
 """
 
 __version__ = "0.1.0"
@@ -30,6 +31,8 @@ from railtune.model.case import Case
 from railtune.model.dampers import (
     Mounting,
     OneMassDamper,
+    ParallelDamper,
+    ThreeMassDamper,
     TwoMassDamper,
     paper_eq37_natural_frequencies,
     paper_eq39_stiffnesses,
@@ -51,6 +54,7 @@ __all__ = [
     "DecayRateResult",
     "Mounting",
     "OneMassDamper",
+    "ParallelDamper",
     "Problem",
     "ProblemFileError",
     "Rail",
@@ -59,6 +63,7 @@ __all__ = [
     "SolveResult",
     "Status",
     "Support",
+    "ThreeMassDamper",
     "Track",
     "TrackTooShortError",
     "TwoMassDamper",

@@ -313,6 +313,9 @@ def test_parallel_parameters_follow_the_keys():
         ParallelDamper.parameters_for(["model"])
     with pytest.raises(RailtuneError, match="parameter_names"):
         ParallelDamper.parameters_for(None)
+    damper = ParallelDamper(masses=(1.0, 2.0), stiffnesses=(1e6, 2e6), loss_factors=(0.1, 0.2))
+    assert damper.parameters_for(None) == damper.parameter_names == (
+        "m1", "m2", "k1", "k2", "eta1", "eta2")
 
 
 def test_parallel_values_round_trip_and_read_like_fields():

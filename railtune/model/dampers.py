@@ -4,7 +4,18 @@ To the track a damper is nothing but its dynamic stiffness k_d(omega), the
 force it exerts on the rail per unit rail displacement (paper eqs (22), (25)).
 Any object with ``dynamic_stiffness(frequency)`` and the symbolic hook
 ``stiffness_expression(omega, values)`` plugs into the track; the models here
-are chains of masses and complex springs hanging from the rail.
+are trees of masses and complex springs hanging from the rail
+(:class:`Damper`), registered by name in :data:`DAMPER_MODELS`:
+
+``one-mass``
+    rail - k1 - m1 (:class:`OneMassDamper`);
+``two-mass``
+    rail - k1 - m1 - k2 - m2, the paper's eq (6), or reversed
+    (:class:`TwoMassDamper`);
+``three-mass``
+    rail - k1 - m1 - k2 - m2 - k3 - m3, or reversed (:class:`ThreeMassDamper`);
+``parallel``
+    1 to 6 absorbers rail - k_i - m_i side by side (:class:`ParallelDamper`).
 
 Paper inconsistency (documented, with numbers)
 ----------------------------------------------
@@ -28,6 +39,7 @@ import enum
 import itertools
 import math
 import re
+import types
 from abc import ABC, abstractmethod
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass
@@ -170,14 +182,19 @@ class Damper(ABC):
       :class:`Spring` s, a tree hanging from the rail;
     * :meth:`from_natural_frequencies` (class method): the dampers with given
       blocked-rail natural frequencies;
+    * :meth:`natural_frequency_expressions`: those frequencies in closed form,
+      for floats and CasADi symbols (the NLP's frequency constraints);
 
-    and, if its fields are not named after its parameters, :meth:`values` and
-    :meth:`with_values`.  Everything else -- the dynamic stiffness numerically
-    and symbolically (one code path), the mass and stiffness matrices on a
-    blocked rail, the natural frequencies (``eigh``) and their closed forms
-    (CasADi-ready), the modes, the total mass, the range checks and
-    :meth:`to_dict` -- follows from the layout here, so a new model is one class
-    and one :data:`DAMPER_MODELS` entry.
+    and, if its fields are not named after its parameters, :meth:`values`,
+    :meth:`with_values`, :meth:`from_values` and :attr:`parameter_names`
+    (:class:`ParallelDamper` stores tuples); a model whose modes cannot come
+    arbitrarily close may say in closed form how far apart they must be
+    (:meth:`realisable_targets`).  Everything else -- the dynamic stiffness
+    numerically and symbolically (one code path), the mass and stiffness
+    matrices on a blocked rail, the natural frequencies (``eigh``), the modes,
+    the total mass, the range checks and :meth:`to_dict` -- follows from the
+    layout here, so a new model is one class and one :data:`DAMPER_MODELS`
+    entry.  The tests loop over the registry, so they cover a new model too.
     """
 
     model: ClassVar[str]
@@ -904,6 +921,17 @@ class ThreeMassDamper(Damper):
 _INDEXED = re.compile(r"(m|k|eta)([1-9][0-9]*)")
 
 
+class _class_or_instance_method:  # lower case: used like classmethod
+    """Like ``classmethod``, but called on an instance it receives the instance."""
+
+    def __init__(self, function: Any) -> None:
+        self.function = function
+        self.__doc__ = function.__doc__
+
+    def __get__(self, instance: Any, owner: type) -> Any:
+        return types.MethodType(self.function, owner if instance is None else instance)
+
+
 @dataclass(frozen=True, kw_only=True)
 class ParallelDamper(Damper):
     """Independent absorbers side by side: each mass on its own spring to the rail.
@@ -949,13 +977,13 @@ class ParallelDamper(Damper):
                 return values[name]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
-    @classmethod
+    @_class_or_instance_method
     def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
         """Return ``m1..mn, k1..kn, eta1..etan`` for the n the ``keys`` give.
 
         Keys other than ``m<i>``, ``k<i>`` and ``eta<i>`` (the model, say) are
-        ignored.  Called on a damper with ``keys`` None, returns its own names
-        (see :attr:`parameter_names`).
+        ignored.  Called on a damper with ``keys`` None, returns its own names;
+        on the class, ``keys`` are needed.
 
         Raises
         ------
@@ -964,6 +992,8 @@ class ParallelDamper(Damper):
             all three, with 1 <= n <= 6; naming what is missing.
         """
         if keys is None:
+            if isinstance(cls, ParallelDamper):
+                return cls.parameter_names
             raise RailtuneError("a parallel damper's parameters follow from its keys (m1..mn, "
                                 "k1..kn, eta1..etan): pass them, or ask a damper for its "
                                 "parameter_names")
