@@ -85,7 +85,7 @@ BAD = [
     ("damper", "m1", 0, ["[damper] m1", "> 0 kg"]),
     ("damper", "k2", True, ["[damper] k2", "must be a number"]),
     ("damper", "model", "nine-mass", ["[damper] model", "must be one of", '"two-mass"',
-                                      '"one-mass"']),
+                                      '"one-mass"', '"three-mass"', '"parallel"']),
     ("damper", "mounting", "upside-down", ["[damper] mounting", "m1-on-rail"]),
     ("rail", "theory", "bernoulli", ["[rail] theory", "euler-bernoulli"]),
     ("rail", "preset", "UIC61", ["[rail] preset", "UIC60"]),
