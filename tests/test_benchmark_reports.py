@@ -91,3 +91,13 @@ def test_quick_script_leaves_committed_results_alone():
     wrote = Path(proc.stdout.strip().splitlines()[-1].removeprefix("wrote "))
     assert wrote.name == "engine_scaling.md"
     assert wrote.parent.resolve() != (BENCH / "results").resolve()
+
+
+def test_damper_models_quick_compares_every_model():
+    text = _load("compare_damper_models").main(["--quick"])
+    rows = [line for line in text.splitlines() if line.startswith("| ") and "optimal" in line]
+    assert len(rows) == 4
+    designs = " ".join(r.split("|")[1] for r in rows)
+    assert all(model in designs for model in ("two-mass", "three-mass", "parallel"))
+    for row in rows:
+        assert float(row.split("|")[4]) == pytest.approx(7.164, abs=1e-3)  # kg, the paper's

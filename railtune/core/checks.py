@@ -22,8 +22,6 @@ __all__ = [
     "QUANTITIES",
     "Quantity",
     "check_fields",
-    "check_finite",
-    "check_non_negative",
     "check_positive",
     "check_quantity",
     "field_quantity",
@@ -50,14 +48,6 @@ def check_positive(owner: str, name: str, value: float, unit: str) -> float:
     value = check_finite(owner, name, value, unit)
     if value <= 0.0:
         raise RailtuneError(f"{owner}.{name} must be > 0 {unit}, got {value!r}")
-    return value
-
-
-def check_non_negative(owner: str, name: str, value: float, unit: str) -> float:
-    """Return ``value`` if finite and >= 0, else raise :class:`RailtuneError`."""
-    value = check_finite(owner, name, value, unit)
-    if value < 0.0:
-        raise RailtuneError(f"{owner}.{name} must be >= 0 {unit}, got {value!r}")
     return value
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Dual", "SymComplex", "complex_stiffness", "is_symbolic", "to_numpy"]
+__all__ = ["Dual", "SymComplex", "complex_stiffness", "is_symbolic"]
 
 
 def _split(value: Any) -> tuple[Any, Any]:
@@ -122,15 +122,6 @@ def complex_stiffness(stiffness: Any, loss_factor: Any) -> Any:
     if is_symbolic(stiffness) or is_symbolic(loss_factor):
         return SymComplex(stiffness, stiffness * loss_factor)
     return np.asarray(stiffness, dtype=float) * (1.0 + 1j * np.asarray(loss_factor))
-
-
-def to_numpy(value: Any) -> np.ndarray:
-    """Convert a numeric :class:`SymComplex` (parts are ``DM``) to a complex array."""
-    if isinstance(value, SymComplex):
-        re = np.asarray(value.re, dtype=float)
-        im = np.asarray(value.im, dtype=float)
-        return (re + 1j * im).reshape(-1)
-    return np.asarray(value, dtype=complex).reshape(-1)
 
 
 class Dual:

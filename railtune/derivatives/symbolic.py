@@ -31,7 +31,6 @@ from railtune.model.support import Support
 from railtune.model.track import Track
 
 __all__ = [
-    "SUPPORT_PARAMETERS",
     "damper_stiffness_function",
     "receptance_function",
     "support_stiffness_function",

@@ -32,11 +32,8 @@ __all__ = [
     "limit_squarings",
     "propagation",
     "reflect_through",
-    "sandwich",
     "spring",
-    "square_symmetric",
     "star",
-    "star_power",
     "symmetric_bay",
     "symmetric_limit_reflection",
     "symmetric_power_reflection",
@@ -112,19 +109,6 @@ def star(a: Scatter, b: Scatter) -> Scatter:
     rr = _add(b.rr, _mul(b.tr, _mul(a.rr, _mul(m_ba, b.tl))))
     tl = _mul(a.tl, _mul(m_ba, b.tl))
     return Scatter(rl, tr, rr, tl)
-
-
-def star_power(cell: Scatter, count: int) -> Scatter | None:
-    """Return ``cell`` starred with itself ``count`` times (None for 0), O(log count)."""
-    result = None
-    power = cell
-    while count:
-        if count & 1:
-            result = power if result is None else star(result, power)
-        count >>= 1
-        if count:
-            power = star(power, power)
-    return result
 
 
 def reflect_through(a: Scatter, rl_b: Mat) -> Mat:

@@ -68,7 +68,6 @@ __all__ = [
     "damper_model",
     "paper_eq37_natural_frequencies",
     "paper_eq39_stiffnesses",
-    "two_mass_min_ratio",
 ]
 
 

@@ -24,7 +24,7 @@ from railtune.core.errors import ProblemFileError
 from railtune.problemfile.schema import KEY_KINDS, Key, Section
 from railtune.tuning.spec import DesignVariable
 
-__all__ = ["Reader", "closest", "quote_key"]
+__all__ = ["Reader", "quote_key"]
 
 
 class Reader:

@@ -76,7 +76,6 @@ __all__ = [
     "Peak",
     "ThirdOctaveObjective",
     "WeightedSum",
-    "band_groups",
     "band_lines",
     "objective",
 ]

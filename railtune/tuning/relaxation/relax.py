@@ -1,7 +1,8 @@
 """Convex relaxation of damper tuning: the NLP's initial guess.
 
-The physical tuning problem (k1, k2, ... of a one- or two-mass damper) is
-non-convex.  Its relaxation works on the damper's dynamic stiffness instead:
+The physical tuning problem (the masses, stiffnesses and loss factors of a
+damper model with n masses) is non-convex.  Its relaxation works on the
+damper's dynamic stiffness instead:
 
 1. **Modal grid.**  Any chain of masses and springs hanging from the rail has,
    undamped, the dynamic stiffness ``k_d = sum_r m_r kappa_r(omega)``: a sum of
@@ -44,19 +45,20 @@ non-convex.  Its relaxation works on the damper's dynamic stiffness instead:
    passive and inside the variable bounds:
 
    *cluster candidates*: the weights are grouped around their local maxima and
-   the dominant clusters become the blocked-rail natural frequencies (and, for
-   free masses, the modal-mass split) of the damper;
+   each set of n of the dominant clusters becomes the n blocked-rail natural
+   frequencies (and, for free masses, the modal-mass split) of the damper;
 
-   *screened candidates*: every pair of a coarse log grid of natural
+   *screened candidates*: every n-set of a coarse log grid of natural
    frequencies (with a few mass splits when masses are free, and free loss
    factors at their midpoint and maximum), ranked by the objective of the
    *linearised* receptance about the final grid damper (cheap: no engine run),
    of which the best few are kept.
 
-   Targets are moved into the natural-frequency bounds first, spread until a
-   two-mass chain can have them, and turned into stiffnesses by
-   :meth:`TwoMassDamper.from_frequency_pair` (both solutions) or
-   ``k1 = m1 (2 pi f)^2``; masses are clipped into their bounds and scaled
+   Targets are moved into the natural-frequency bounds first, spread until the
+   model can have them (:meth:`~railtune.model.dampers.Damper.realisable_targets`),
+   and turned into stiffnesses by the model's
+   :meth:`~railtune.model.dampers.Damper.from_natural_frequencies` (every
+   solution); masses are clipped into their bounds and scaled
    into the budget; free parameters are clipped into their bounds (fixed ones
    stay); free loss factors take their midpoint.  Cluster candidates that are
    then infeasible (a fixed stiffness moved a frequency out of its bounds) are
