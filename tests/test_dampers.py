@@ -87,6 +87,14 @@ def test_every_model_is_covered_and_names_itself():
         assert railtune.model.dampers.damper_model(name) is model
 
 
+def test_unknown_model_fails_at_the_registry_naming_the_registered_ones():
+    with pytest.raises(railtune.RailtuneError) as err:
+        railtune.model.dampers.damper_model("four-mass")
+    message = str(err.value)
+    assert "four-mass" in message
+    assert all(repr(name) in message for name in DAMPER_MODELS)
+
+
 # --- natural frequencies: closed forms against eigh -----------------------------------
 
 
