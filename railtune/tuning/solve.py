@@ -12,7 +12,7 @@ import time
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from railtune.tuning.objectives import KINDS, UNITS, Objective, WeightedSum
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
 from railtune.tuning.status import SUCCESS, Status
+
+if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses it
+    from railtune.tuning.relaxation import RelaxationResult
 
 __all__ = [
     "MetricRecord",
@@ -236,7 +239,7 @@ class SolveResult:
     bare: ReceptanceResult = field(metadata=_NOT_IN_JSON)
     before: ReceptanceResult = field(metadata=_NOT_IN_JSON)
     after: ReceptanceResult = field(metadata=_NOT_IN_JSON)
-    relaxation: Any = field(default=None, metadata=_NOT_IN_JSON)
+    relaxation: RelaxationResult | None = field(default=None, metadata=_NOT_IN_JSON)
 
     @property
     def converged(self) -> bool:

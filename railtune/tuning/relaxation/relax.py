@@ -77,12 +77,12 @@ import dataclasses
 import time
 from dataclasses import dataclass
 from functools import partial
-from typing import Any
 
 import cvxpy as cp
 import numpy as np
 
 from railtune.core.errors import RailtuneError
+from railtune.model.dampers import Damper
 from railtune.tuning.relaxation.convex import convex_status, step_model
 from railtune.tuning.relaxation.grid import GridDamper, absorber_grid, mass_range
 from railtune.tuning.relaxation.linearise import linearise
@@ -151,7 +151,7 @@ class RelaxationResult:
         What was done: steps accepted, which candidate was kept, fallbacks.
     """
 
-    damper: Any
+    damper: Damper
     objective: float
     status: Status
     message: str
