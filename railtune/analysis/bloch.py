@@ -17,8 +17,6 @@ far-field decay.
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -28,7 +26,7 @@ import numpy as np
 from railtune.analysis.plotting import draw_bloch, new_axes
 from railtune.analysis.results import DecayRateResult
 from railtune.core.errors import RailtuneError
-from railtune.core.files import write_text_atomic
+from railtune.core.files import csv_table
 from railtune.model.track import Track
 
 __all__ = ["BlochWaves", "bloch_waves"]
@@ -69,20 +67,15 @@ class BlochWaves:
         attenuation_np_per_m,wavenumber_rad_per_m,decay_db_per_m``, one row per
         frequency and wave (wave 1 the least decaying).
         """
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["frequency_hz", "wave", "multiplier_re", "multiplier_im",
-                         "attenuation_np_per_m", "wavenumber_rad_per_m", "decay_db_per_m"])
-        for i, f in enumerate(self.frequency):
-            for w in range(self.multiplier.shape[1]):
-                lam, gamma = self.multiplier[i, w], self.propagation_constant[i, w]
-                writer.writerow([f"{f:.10g}", w + 1, f"{lam.real:.10e}", f"{lam.imag:.10e}",
-                                 f"{gamma.real:.10e}", f"{gamma.imag:.10e}",
-                                 f"{self.decay_db_per_m[i, w]:.6f}"])
-        text = buf.getvalue()
-        if path is not None:
-            write_text_atomic(path, text)
-        return text
+        def row(i: int, w: int) -> list:
+            lam, gamma = self.multiplier[i, w], self.propagation_constant[i, w]
+            return [f"{self.frequency[i]:.10g}", w + 1, f"{lam.real:.10e}", f"{lam.imag:.10e}",
+                    f"{gamma.real:.10e}", f"{gamma.imag:.10e}", f"{self.decay_db_per_m[i, w]:.6f}"]
+
+        return csv_table(["frequency_hz", "wave", "multiplier_re", "multiplier_im",
+                          "attenuation_np_per_m", "wavenumber_rad_per_m", "decay_db_per_m"],
+                         (row(i, w) for i in range(self.frequency.size)
+                          for w in range(self.multiplier.shape[1])), path)
 
     def plot(self, ax: Any = None, *, decay: DecayRateResult | None = None,
              title: str = "") -> Any:

@@ -6,8 +6,6 @@ returns the axes it drew, creating a figure only when none is given).
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -15,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from railtune.analysis.plotting import draw_decay_rate, draw_receptance, new_axes
-from railtune.core.files import write_text_atomic
+from railtune.core.files import csv_table
 
 __all__ = ["DecayRateResult", "ReceptanceResult"]
 
@@ -69,19 +67,12 @@ class ReceptanceResult:
         Columns ``frequency_hz,x_m,receptance_re,receptance_im,magnitude_db``,
         one row per frequency and response point (dB re 1 m/N).
         """
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["frequency_hz", "x_m", "receptance_re", "receptance_im", "magnitude_db"])
         db = self.magnitude_db()
-        for i, f in enumerate(self.frequency):
-            for j, x in enumerate(self.x):
-                v = self.values[i, j]
-                writer.writerow([f"{f:.10g}", f"{x:.10g}", f"{v.real:.10e}", f"{v.imag:.10e}",
-                                 f"{db[i, j]:.6f}"])
-        text = buf.getvalue()
-        if path is not None:
-            write_text_atomic(path, text)
-        return text
+        rows = ([f"{f:.10g}", f"{x:.10g}", f"{self.values[i, j].real:.10e}",
+                 f"{self.values[i, j].imag:.10e}", f"{db[i, j]:.6f}"]
+                for i, f in enumerate(self.frequency) for j, x in enumerate(self.x))
+        return csv_table(["frequency_hz", "x_m", "receptance_re", "receptance_im",
+                          "magnitude_db"], rows, path)
 
     def plot(self, ax: Any = None, *, bare: ReceptanceResult | None = None,
              ppr_hz: float | None = None, title: str = "") -> Any:
@@ -153,15 +144,11 @@ class DecayRateResult:
         Columns ``band_hz,decay_rate_db_per_m,iso3095_vertical_limit_db_per_m``;
         the limit is empty where EN ISO 3095 gives none.
         """
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["band_hz", "decay_rate_db_per_m", "iso3095_vertical_limit_db_per_m"])
-        for band, dr, lim in zip(self.band, self.decay_rate, self.iso3095_limit, strict=True):
-            writer.writerow([f"{band:g}", f"{dr:.6f}", "" if np.isnan(lim) else f"{lim:.2f}"])
-        text = buf.getvalue()
-        if path is not None:
-            write_text_atomic(path, text)
-        return text
+        rows = ([f"{band:g}", f"{dr:.6f}", "" if np.isnan(lim) else f"{lim:.2f}"]
+                for band, dr, lim in zip(self.band, self.decay_rate, self.iso3095_limit,
+                                         strict=True))
+        return csv_table(["band_hz", "decay_rate_db_per_m", "iso3095_vertical_limit_db_per_m"],
+                         rows, path)
 
     def plot(self, ax: Any = None, *, bare: DecayRateResult | None = None,
              title: str = "") -> Any:

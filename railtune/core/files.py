@@ -11,12 +11,15 @@ setting it, which is process-wide and not thread-safe.
 
 from __future__ import annotations
 
+import csv
+import io
 import os
 import secrets
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, BinaryIO
 
-__all__ = ["save_figure_atomic", "write_text_atomic"]
+__all__ = ["csv_table", "save_figure_atomic", "write_text_atomic"]
 
 _ATTEMPTS = 100
 
@@ -82,3 +85,20 @@ def save_figure_atomic(figure: Any, path: str | os.PathLike, *, dpi: float = 120
         figure.savefig(handle, format=fmt, dpi=dpi)
 
     _write_atomic(path, write)
+
+
+def csv_table(header: Sequence[str], rows: Iterable[Sequence[Any]],
+              path: str | os.PathLike | None = None) -> str:
+    """Return the CSV text of ``header`` and ``rows``, one line each, LF line ends.
+
+    Written atomically to ``path`` when one is given; every result's ``to_csv``
+    goes through here.
+    """
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    text = buf.getvalue()
+    if path is not None:
+        write_text_atomic(path, text)
+    return text

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import enum
-import io
 import json
 import os
 import time
@@ -19,7 +17,7 @@ import numpy as np
 from railtune.analysis.plotting import draw_tuning, new_axes
 from railtune.analysis.results import ReceptanceResult
 from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneError
-from railtune.core.files import write_text_atomic
+from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
 from railtune.tuning.nlp import TuningNlp, latin_hypercube
@@ -277,17 +275,10 @@ class SolveResult:
         and the tuned design, one row per frequency and response point of the
         first scenario.
         """
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["frequency_hz", "x_m", "bare_db", "start_db", "tuned_db"])
         levels = [r.magnitude_db() for r in (self.bare, self.before, self.after)]
-        for i, f in enumerate(self.after.frequency):
-            for j, x in enumerate(self.after.x):
-                writer.writerow([f"{f:.10g}", f"{x:.10g}", *(f"{db[i, j]:.6f}" for db in levels)])
-        text = buf.getvalue()
-        if path is not None:
-            write_text_atomic(path, text)
-        return text
+        rows = ([f"{f:.10g}", f"{x:.10g}", *(f"{db[i, j]:.6f}" for db in levels)]
+                for i, f in enumerate(self.after.frequency) for j, x in enumerate(self.after.x))
+        return csv_table(["frequency_hz", "x_m", "bare_db", "start_db", "tuned_db"], rows, path)
 
     def plot(self, ax: Any = None, *, band: tuple[float, float] | None = None,
              title: str = "") -> Any:
