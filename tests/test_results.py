@@ -171,7 +171,7 @@ def test_solve_json_carries_every_record_field(solved):
     assert set(data["objective"]) == _field_names(ObjectiveRecord) - {"terms"}  # none here
     assert set(data["start"]) == _field_names(StartRecord)
     assert set(data["solver"]) == _field_names(SolverRecord)
-    assert data["solver"] == dataclasses.asdict(solved.solver)
+    assert data["solver"] == json.loads(json.dumps(dataclasses.asdict(solved.solver)))  # tuples
     assert data["metrics"] == {"band-level": {"value": -170.5, "units": "dB re 1 m/N"},
                                "decay-rate": {"value": None, "units": "dB/m"}}
     assert data["damper"] == solved.damper.to_dict()

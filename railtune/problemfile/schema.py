@@ -280,6 +280,9 @@ _SECTIONS = (
                   description="number of starts of a multistart"),
         Key.field(SolverOptions, "ipopt", "options",
                   description="further IPOPT options, passed through"),
+        Key.field(SolverOptions, "epigraph_lines", "choice", choices=SolverOptions.EPIGRAPH_LINES,
+                  description="the lines the peak's epigraph bounds in the NLP: a working set "
+                              "grown until no line is violated, or all of them"),
     ), required=False, tuning=True, description="how the NLP is started and solved"),
 )
 

@@ -26,16 +26,28 @@ start's.  Several scenarios combine as the worst (epigraph over scenarios) or
 the mean.  All scenarios share one reference, the worst scenario's start value
 (the peak: the largest over the scenarios), so the epigraph bounds the worst
 value and the mean is the mean of the values.
+
+Working set of lines
+--------------------
+An epigraph objective (the peak) may be built on a working set of each
+scenario's lines (``working_lines``): the NLP is then that of the scenarios on
+those lines only (the receptance is evaluated there and nowhere else), and its
+values are the largest over the working lines.  Whether that is the peak over
+all lines is checked outside, by :func:`railtune.tuning.solve.solve`, which
+grows the set until no line is violated.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from railtune.core.errors import RailtuneError
 from railtune.derivatives.symbolic import mapped_receptance, stiffness_rows
 from railtune.tuning.ipopt import run_ipopt
 from railtune.tuning.objectives import BandPower, Objective
@@ -79,6 +91,41 @@ def _scalar_or_vector(value: np.ndarray) -> float | np.ndarray:
     return value.item() if value.size == 1 else value.ravel(order="F")
 
 
+# -- the epigraph on a working set of lines ------------------------------------------------
+
+
+def _on_working_lines(spec: TuningSpec, working_lines: Mapping[int, np.ndarray] | None
+                      ) -> tuple[Scenario, ...]:
+    """Return the scenarios, each on its working lines only (all of them for None).
+
+    ``working_lines[i]`` indexes the objective's lines of scenario ``i``
+    (``spec.objective.lines(frequency)``); scenario ``i`` becomes the same
+    scenario on the grid of those lines, so that everything the NLP builds on
+    it (the receptance, the epigraph rows) covers them and no other.
+    """
+    if working_lines is None:
+        return spec.scenarios
+    criterion = spec.objective
+    if not criterion.epigraph:
+        raise RailtuneError(f"working_lines: the {criterion.kind!r} objective is no epigraph "
+                            f"of line values; only an epigraph (the peak) has a working set")
+    if set(working_lines) != set(range(len(spec.scenarios))):
+        raise RailtuneError(f"working_lines must give the lines of every scenario, "
+                            f"0 to {len(spec.scenarios) - 1}, got {sorted(working_lines)!r}")
+    out = []
+    for i, scenario in enumerate(spec.scenarios):
+        case = scenario.case
+        lines = criterion.lines(case.frequency)
+        keep = np.unique(np.asarray(working_lines[i], dtype=int))
+        if keep.size == 0 or keep[0] < 0 or keep[-1] >= lines.size:
+            raise RailtuneError(
+                f"working_lines[{i}] must be indices 0 to {lines.size - 1} of scenario "
+                f"{scenario.name!r}'s objective lines, at least one, got {working_lines[i]!r}")
+        grid = case.frequency[lines[keep]]
+        out.append(dataclasses.replace(scenario, case=dataclasses.replace(case, frequency=grid)))
+    return tuple(out)
+
+
 class TuningNlp:
     """The NLP of a tuning problem, built once and solved from any start.
 
@@ -88,17 +135,24 @@ class TuningNlp:
         The tuning problem.
     reference : damper
         The damper whose objective values normalise the NLP (usually the start).
+    working_lines : mapping of int to ndarray of int, optional
+        For an epigraph objective (the peak): per scenario index, the indices
+        of the objective's lines the epigraph bounds (the working set); None
+        (default) bounds every line.  The reference is then the largest value
+        over the working lines at ``reference``.
     """
 
-    def __init__(self, spec: TuningSpec, reference) -> None:
+    def __init__(self, spec: TuningSpec, reference,
+                 working_lines: Mapping[int, np.ndarray] | None = None) -> None:
         start = time.perf_counter()
         self.spec = spec
         n = len(spec.variables)
         z = ca.MX.sym("z", n)
         physical = {v.name: v.to_physical(z[i]) for i, v in enumerate(spec.variables)}
         criterion = spec.objective
+        scenarios = _on_working_lines(spec, working_lines)
         samples = [{leaf: _power(leaf, s, physical) for leaf in criterion.leaves}
-                   for s in spec.scenarios]
+                   for s in scenarios]
         first = criterion.leaves[0]
         self._power = ca.Function("power", [z], [s[first].power for s in samples])
         self._values = ca.Function("values", [z], [criterion.measure(s) for s in samples])
@@ -160,12 +214,15 @@ class TuningNlp:
     def powers(self, z: np.ndarray) -> list[np.ndarray]:
         """Return |alpha|^2 per scenario (lines x points) at scaled variables ``z``.
 
-        Of the first objective a weighted sum reads.
+        Of the first objective a weighted sum reads; on the working lines, if given.
         """
         return _evaluate(self._power, z)
 
     def values(self, z: np.ndarray) -> list[float]:
-        """Return the objective per scenario, in its units, from the CasADi expressions."""
+        """Return the objective per scenario, in its units, from the CasADi expressions.
+
+        On the working lines, if given (the largest over them, for the peak).
+        """
         return [v.item() for v in _evaluate(self._values, z)]
 
     def initial_x(self, z0: np.ndarray) -> np.ndarray:

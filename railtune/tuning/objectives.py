@@ -215,7 +215,10 @@ class Criterion(ABC):
     maximise : bool
         True if larger values are better (the merit is then the negated value).
     epigraph : bool
-        True if the value is the largest of several smooth terms.
+        True if the value is the largest of several smooth terms, one or more
+        per line; such a criterion also gives ``working_lines`` and
+        ``violated_lines`` (as :class:`Peak`), so that the NLP may bound a
+        working set of its lines.
     """
 
     kind: ClassVar[str]
@@ -449,9 +452,11 @@ class Peak(Objective):
 
     In the NLP an epigraph: ``|alpha_i|^2 / p_ref <= tau`` for every line and
     point (smooth, no max()), with ``p_ref`` the largest reference ``|alpha|^2``
-    (over all scenarios for the worst case, so that one ``tau`` bounds them all).
-    Its surrogate, max |alpha| of the linearised receptance as second-order
-    cones (complex numbers as 2-vectors), is exact on the linearised model.
+    (over all scenarios for the worst case, so that one ``tau`` bounds them all),
+    on every line or on a working set of lines grown until no line is violated
+    (:meth:`working_lines`, :meth:`violated_lines`).  Its surrogate, max |alpha|
+    of the linearised receptance as second-order cones (complex numbers as
+    2-vectors), is exact on the linearised model.
     """
 
     kind: ClassVar[str] = "peak"
@@ -478,6 +483,68 @@ class Peak(Objective):
     def nlp_term(self, value: Any, reference: float) -> Any:
         """Return ``|alpha_i|^2 / p_ref``, one entry per line and point."""
         return value / reference
+
+    # -- the epigraph on a working set of lines --------------------------------------------
+    #
+    # At the optimum only a few lines bound the peak (two on the paper's tracks); the NLP
+    # can bound a working set of lines, and the solve checks every line after it
+    # (:func:`railtune.tuning.solve.solve`).  Both hooks read numeric |alpha|^2.
+
+    def working_lines(self, power: np.ndarray, *, neighbours: int = 1, top: int = 3
+                      ) -> np.ndarray:
+        """Return the lines an epigraph on a working set starts from.
+
+        The rule: every local maximum of every response point's ``|alpha|^2``
+        over the lines (a line at least as large as both neighbours; a line at
+        the band's edge compared with its one neighbour, so that a peak at the
+        edge counts), ``neighbours`` lines either side of each, and the ``top``
+        largest lines of each point.  A resonance that moves under tuning by a
+        line or so stays inside; one that moves further shows up as a violated
+        line (:meth:`violated_lines`).
+
+        Parameters
+        ----------
+        power : ndarray, shape (n_lines, n_points)
+            ``|alpha|^2`` on the objective's lines, (m/N)^2.
+        neighbours : int
+            Lines added on either side of each local maximum.
+        top : int
+            Largest lines of each point added.
+
+        Returns
+        -------
+        ndarray of int
+            Sorted, distinct row indices of ``power``.
+        """
+        power = np.asarray(power, dtype=float)
+        n = power.shape[0]
+        lower = np.vstack([np.full((1, power.shape[1]), -np.inf), power[:-1]])
+        upper = np.vstack([power[1:], np.full((1, power.shape[1]), -np.inf)])
+        peaks = np.flatnonzero(np.any((power >= lower) & (power >= upper), axis=1))
+        around = (peaks[:, None] + np.arange(-neighbours, neighbours + 1)).ravel()
+        largest = np.argsort(-power, axis=0, kind="stable")[:top].ravel()
+        return np.unique(np.concatenate([np.clip(around, 0, n - 1), largest]))
+
+    def violated_lines(self, power: np.ndarray, bound: float, rtol: float) -> np.ndarray:
+        """Return the lines whose ``|alpha|^2`` exceeds ``bound`` by more than ``rtol``.
+
+        A line is violated where ``|alpha_i|^2 > bound (1 + rtol)`` at any point.
+
+        Parameters
+        ----------
+        power : ndarray, shape (n_lines, n_points)
+            ``|alpha|^2`` on the objective's lines, (m/N)^2.
+        bound : float
+            The epigraph's bound on ``|alpha|^2``, (m/N)^2.
+        rtol : float
+            Relative tolerance.
+
+        Returns
+        -------
+        ndarray of int
+            Sorted row indices of ``power``.
+        """
+        return np.flatnonzero(np.any(np.asarray(power) > bound * (1 + rtol), axis=1))
 
     def surrogate(self, lin: Any, w: Any, scale: float, offset: float) -> tuple[Any, list]:
         """Return ``t - offset / scale`` with ``|alpha_i| / scale <= t`` (cones), scale m/N."""

@@ -20,7 +20,7 @@ from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneE
 from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
-from railtune.tuning.nlp import TuningNlp, latin_hypercube
+from railtune.tuning.nlp import NlpRun, TuningNlp, latin_hypercube
 from railtune.tuning.objectives import KINDS, UNITS, Objective, WeightedSum
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
@@ -147,9 +147,18 @@ class SolverRecord:
     relaxation_seconds : float
         Wall time of the convex relaxation (0 when not used), s.
     starts : int
-        Number of IPOPT runs (more than one for multistart).
+        Number of starts (more than one for multistart); each is one IPOPT run,
+        or one per round of a working set.
     nlp_build_seconds : float
-        Wall time spent building the CasADi NLP, s.
+        Wall time spent building the CasADi NLPs, s.
+    working_set_rounds : int
+        For a peak on a working set of lines: the NLP solves of the chosen
+        start, the last one on a working set that no line violates (unless the
+        bound :data:`WORKING_SET_ROUNDS` was hit; the status then says
+        ``iteration-limit``); 0 otherwise.
+    working_set_lines : tuple of int
+        Lines in the working set at each of those solves, summed over the
+        scenarios; empty without a working set.
     """
 
     iterations: int
@@ -158,6 +167,8 @@ class SolverRecord:
     relaxation_seconds: float
     starts: int
     nlp_build_seconds: float
+    working_set_rounds: int = 0
+    working_set_lines: tuple[int, ...] = ()
 
 
 def _jsonable(value: Any) -> Any:
@@ -350,6 +361,110 @@ def _starts(spec: TuningSpec) -> tuple[list[tuple[str, Damper]], Any]:
     return starts, relaxation
 
 
+# -- solving from one start ---------------------------------------------------------------
+
+WORKING_SET_ROUNDS = 10
+"""Most NLP solves of a peak on a working set from one start (each adds the violated lines)."""
+
+WORKING_SET_RTOL = 1e-8
+"""Relative tolerance on ``|alpha|^2`` above the working set's bound at which a line is violated."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Run:
+    """The NLP solved from one start: the last IPOPT run and what it took."""
+
+    name: str
+    start: Damper
+    run: NlpRun
+    tuned: Damper
+    merit: float
+    feasible: bool
+    iterations: int
+    build_seconds: float
+    working_set_lines: tuple[int, ...] = ()
+    violated: int = 0  # lines still violated when WORKING_SET_ROUNDS was hit
+
+    @property
+    def status(self) -> Status:
+        """IPOPT's status; iteration-limit if the working set still had violated lines."""
+        return Status.ITERATION_LIMIT if self.violated else self.run.status
+
+
+def _finish(spec: TuningSpec, name: str, start: Damper, run: NlpRun, **record: Any) -> _Run:
+    tuned = spec.damper_from_scaled(run.z)
+    return _Run(name=name, start=start, run=run, tuned=tuned, merit=spec.merit(tuned),
+                feasible=spec.feasible(tuned), **record)
+
+
+def _line_powers(spec: TuningSpec, damper: Damper) -> list[np.ndarray]:
+    """Return ``|alpha|^2`` on the objective's lines, per scenario (numpy engine), (m/N)^2."""
+    return [np.abs(spec.scenario_receptance(s, damper)[1]) ** 2 for s in spec.scenarios]
+
+
+def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Damper) -> _Run:
+    """Solve a peak on a working set of lines from ``start``, exact on every line.
+
+    The first working set holds, per scenario, the lines of
+    :meth:`~railtune.tuning.objectives.Peak.working_lines` of ``start`` and
+    the largest line of each point at ``reference`` (so that the NLP's
+    reference is that of every line).  After each solve the numpy engine
+    evaluates every line; the bound is the largest ``|alpha|^2`` on the working
+    lines (over all scenarios for the worst case, per scenario for the mean,
+    as the epigraph variables are), and every line above it by more than
+    :data:`WORKING_SET_RTOL` joins the set for the next solve, warm-started from
+    the last iterate.  It stops when no line is violated, when IPOPT fails, or
+    after :data:`WORKING_SET_ROUNDS` solves (then the run reports how many
+    lines are still violated and its status is iteration-limit).
+    """
+    peak = spec.objective
+    solver = spec.solver
+    working = {i: np.union1d(peak.working_lines(p), np.argmax(r, axis=0))
+               for i, (p, r) in enumerate(zip(_line_powers(spec, start),
+                                              _line_powers(spec, reference), strict=True))}
+    z = spec.scaled(start)
+    sizes, iterations, build = [], 0, 0.0
+    for _ in range(WORKING_SET_ROUNDS):
+        nlp = TuningNlp(spec, reference, working_lines=working)
+        run = nlp.solve(z, solver.max_iter, solver.tol, solver.ipopt)
+        sizes.append(sum(w.size for w in working.values()))
+        iterations += run.iterations
+        build += nlp.build_seconds
+        if run.status not in SUCCESS:
+            break
+        powers = _line_powers(spec, spec.damper_from_scaled(run.z))
+        bounds = [float(np.max(p[working[i]])) for i, p in enumerate(powers)]
+        if spec.aggregate == "worst":
+            bounds = [max(bounds)] * len(bounds)
+        violated = {i: np.setdiff1d(peak.violated_lines(p, b, WORKING_SET_RTOL), working[i])
+                    for i, (p, b) in enumerate(zip(powers, bounds, strict=True))}
+        count = sum(v.size for v in violated.values())
+        if not count:
+            break
+        working = {i: np.union1d(w, violated[i]) for i, w in working.items()}
+        z = run.z
+    else:
+        return _finish(spec, name, start, run, iterations=iterations, build_seconds=build,
+                       working_set_lines=tuple(sizes), violated=count)
+    return _finish(spec, name, start, run, iterations=iterations, build_seconds=build,
+                   working_set_lines=tuple(sizes))
+
+
+def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
+    """Solve the NLP from every start, all normalised by the first start's values."""
+    reference = starts[0][1]
+    solver = spec.solver
+    if spec.objective.epigraph and solver.epigraph_lines == "working-set":
+        return [_working_set_solve(spec, reference, name, damper) for name, damper in starts]
+    nlp = TuningNlp(spec, reference)
+    out = []
+    for i, (name, damper) in enumerate(starts):
+        run = nlp.solve(spec.scaled(damper), solver.max_iter, solver.tol, solver.ipopt)
+        out.append(_finish(spec, name, damper, run, iterations=run.iterations,
+                           build_seconds=nlp.build_seconds if i == 0 else 0.0))
+    return out
+
+
 def solve(problem: Problem, objective: Objective | WeightedSum | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
@@ -385,21 +500,15 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
     clock = time.perf_counter()
     starts, relaxation = _starts(spec)
     relaxation_seconds = time.perf_counter() - clock
-    nlp = TuningNlp(spec, starts[0][1])
-    runs = []
-    for name, damper in starts:
-        run = nlp.solve(spec.scaled(damper), spec.solver.max_iter, spec.solver.tol,
-                        spec.solver.ipopt)
-        tuned = spec.damper_from_scaled(run.z)
-        runs.append((name, damper, run, tuned, spec.merit(tuned), spec.feasible(tuned)))
-    converged = [r for r in runs if r[2].status in SUCCESS and r[5]]
-    pool = converged or runs
-    name, start_damper, run, tuned, _, feasible = min(pool, key=lambda r: r[4])
-    status = run.status
-    if status is Status.OPTIMAL and not feasible:
+    runs = _runs(spec, starts)
+    converged = [r for r in runs if r.status in SUCCESS and r.feasible]
+    best = min(converged or runs, key=lambda r: r.merit)
+    tuned, start_damper, run = best.tuned, best.start, best.run
+    status = best.status
+    if status is Status.OPTIMAL and not best.feasible:
         status = Status.OPTIMAL_INACCURATE
     seconds = time.perf_counter() - clock
-    source = name if spec.solver.start != "multistart" else f"multistart:{name}"
+    source = best.name if spec.solver.start != "multistart" else f"multistart:{best.name}"
     result = SolveResult(
         problem=problem.name,
         status=status,
@@ -409,15 +518,23 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
         start=StartRecord(source=source, damper=start_damper,
                           objective=spec.value(start_damper)),
         metrics=metrics(spec, tuned),
-        solver=SolverRecord(iterations=int(sum(r[2].iterations for r in runs)), seconds=seconds,
+        solver=SolverRecord(iterations=int(sum(r.iterations for r in runs)), seconds=seconds,
                             ipopt_status=run.ipopt_status, relaxation_seconds=relaxation_seconds,
-                            starts=len(runs), nlp_build_seconds=nlp.build_seconds),
+                            starts=len(runs),
+                            nlp_build_seconds=sum(r.build_seconds for r in runs),
+                            working_set_rounds=len(best.working_set_lines),
+                            working_set_lines=best.working_set_lines),
         bare=_receptance(spec.scenarios[0].case, None, "bare track"),
         before=_receptance(spec.scenarios[0].case, start_damper, f"start ({source})"),
         after=_receptance(spec.scenarios[0].case, tuned, "tuned"),
         relaxation=relaxation,
     )
-    if not result.converged:
+    if best.violated:
+        warnings.warn(f"{problem.name}: the peak's working set still had {best.violated} "
+                      f"violated line(s) after {WORKING_SET_ROUNDS} NLP solves; the result is "
+                      f"the last solve's, exact on its {best.working_set_lines[-1]} lines only "
+                      f'(try [solver] epigraph_lines = "all")', ConvergenceWarning, stacklevel=2)
+    elif not result.converged:
         warnings.warn(f"{problem.name}: the solve did not converge (IPOPT status "
                       f"{run.ipopt_status}); the result is IPOPT's last iterate",
                       ConvergenceWarning, stacklevel=2)

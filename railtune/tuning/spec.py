@@ -152,26 +152,38 @@ class SolverOptions:
         Number of starts for ``multistart`` (>= 1).
     ipopt : dict
         Further IPOPT options, passed through.
+    epigraph_lines : {"working-set", "all"}
+        The lines the NLP's epigraph of a peak objective bounds: a working set
+        (local maxima of the start's receptance and their neighbours), grown by
+        every line the numpy engine finds above the bound and solved again until
+        none is (default); or every line at once.  Both reach the same optimum.
 
     Raises
     ------
     RailtuneError
-        For an unknown start, a count below 1 or a tolerance that is not > 0.
+        For an unknown start or epigraph_lines, a count below 1 or a tolerance
+        that is not > 0.
     """
 
     STARTS: ClassVar[tuple[str, ...]] = ("relaxation", "given", "multistart")
     """The starts :func:`railtune.tuning.solve.solve` knows."""
+
+    EPIGRAPH_LINES: ClassVar[tuple[str, ...]] = ("working-set", "all")
+    """The choices of :attr:`epigraph_lines`."""
 
     start: str = "relaxation"
     max_iter: int = 200
     tol: float = quantity_field("tolerance", default=1e-8)
     starts: int = 6
     ipopt: dict = field(default_factory=dict)
+    epigraph_lines: str = "working-set"
 
     def __post_init__(self) -> None:
-        if self.start not in self.STARTS:
-            raise RailtuneError(f"SolverOptions.start must be one of "
-                                f"{', '.join(repr(s) for s in self.STARTS)}, got {self.start!r}")
+        for name, choices in (("start", self.STARTS), ("epigraph_lines", self.EPIGRAPH_LINES)):
+            if getattr(self, name) not in choices:
+                raise RailtuneError(f"SolverOptions.{name} must be one of "
+                                    f"{', '.join(repr(c) for c in choices)}, got "
+                                    f"{getattr(self, name)!r}")
         for name in ("max_iter", "starts"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
