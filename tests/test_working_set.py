@@ -194,3 +194,15 @@ def test_the_initial_working_set_rule():
     assert peak.working_lines(power, neighbours=0, top=1).tolist() == [0, 4, 8, 10]
     assert peak.violated_lines(power, 2.0, 1e-8).tolist() == [0, 1, 4, 8]
     assert peak.violated_lines(power, 9.0, 0.0).tolist() == []
+
+
+def test_working_set_benchmark_runs(problems_dir):
+    """The benchmark's smoke run: both modes, same optimum (no timing assertions)."""
+    from benchmarks import bench_working_set
+
+    problem = peak_problem(problems_dir, "tune-d595-peak", sleepers=30, count=40)
+    figures = bench_working_set.run(problem, repeat=1)
+    assert figures["all"]["value"] == pytest.approx(figures["working-set"]["value"], rel=1e-6)
+    assert figures["working-set"]["lines"] and not figures["all"]["lines"]
+    text = bench_working_set.report(problem.name, 40, figures, 1, (0.0, 0.0))
+    assert "| working-set |" in text and "| all | 40 |" in text

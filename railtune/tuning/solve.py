@@ -381,6 +381,7 @@ class _Run:
     merit: float
     feasible: bool
     iterations: int
+    ipopt_seconds: float
     build_seconds: float
     working_set_lines: tuple[int, ...] = ()
     violated: int = 0  # lines still violated when WORKING_SET_ROUNDS was hit
@@ -423,12 +424,13 @@ def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Da
                for i, (p, r) in enumerate(zip(_line_powers(spec, start),
                                               _line_powers(spec, reference), strict=True))}
     z = spec.scaled(start)
-    sizes, iterations, build = [], 0, 0.0
-    for _ in range(WORKING_SET_ROUNDS):
+    sizes, iterations, ipopt, build, left = [], 0, 0.0, 0.0, 0
+    for solves in range(1, WORKING_SET_ROUNDS + 1):
         nlp = TuningNlp(spec, reference, working_lines=working)
         run = nlp.solve(z, solver.max_iter, solver.tol, solver.ipopt)
         sizes.append(sum(w.size for w in working.values()))
         iterations += run.iterations
+        ipopt += run.seconds
         build += nlp.build_seconds
         if run.status not in SUCCESS:
             break
@@ -439,15 +441,13 @@ def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Da
         violated = {i: np.setdiff1d(peak.violated_lines(p, b, WORKING_SET_RTOL), working[i])
                     for i, (p, b) in enumerate(zip(powers, bounds, strict=True))}
         count = sum(v.size for v in violated.values())
-        if not count:
+        if not count or solves == WORKING_SET_ROUNDS:
+            left = count
             break
         working = {i: np.union1d(w, violated[i]) for i, w in working.items()}
         z = run.z
-    else:
-        return _finish(spec, name, start, run, iterations=iterations, build_seconds=build,
-                       working_set_lines=tuple(sizes), violated=count)
-    return _finish(spec, name, start, run, iterations=iterations, build_seconds=build,
-                   working_set_lines=tuple(sizes))
+    return _finish(spec, name, start, run, iterations=iterations, ipopt_seconds=ipopt,
+                   build_seconds=build, working_set_lines=tuple(sizes), violated=left)
 
 
 def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
@@ -461,12 +461,17 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     for i, (name, damper) in enumerate(starts):
         run = nlp.solve(spec.scaled(damper), solver.max_iter, solver.tol, solver.ipopt)
         out.append(_finish(spec, name, damper, run, iterations=run.iterations,
+                           ipopt_seconds=run.seconds,
                            build_seconds=nlp.build_seconds if i == 0 else 0.0))
     return out
 
 
 def solve(problem: Problem, objective: Objective | WeightedSum | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
+
+    A peak objective is solved on a working set of lines grown until no line
+    is violated (``[solver] epigraph_lines``; :func:`_working_set_solve`), so
+    that its optimum is that of the epigraph on every line.
 
     Parameters
     ----------
