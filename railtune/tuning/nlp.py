@@ -107,8 +107,9 @@ def _on_working_lines(spec: TuningSpec, working_lines: Mapping[int, np.ndarray] 
         return spec.scenarios
     criterion = spec.objective
     if not criterion.epigraph:
-        raise RailtuneError(f"working_lines: the {criterion.kind!r} objective is no epigraph "
-                            f"of line values; only an epigraph (the peak) has a working set")
+        raise RailtuneError(f"working_lines: the {criterion.kind!r} objective is not an "
+                            f"epigraph over lines; only an epigraph objective (the peak) has a "
+                            f"working set: pass working_lines=None")
     if set(working_lines) != set(range(len(spec.scenarios))):
         raise RailtuneError(f"working_lines must give the lines of every scenario, "
                             f"0 to {len(spec.scenarios) - 1}, got {sorted(working_lines)!r}")

@@ -156,7 +156,10 @@ class SolverOptions:
         The lines the NLP's epigraph of a peak objective bounds: a working set
         (local maxima of the start's receptance and their neighbours), grown by
         every line the numpy engine finds above the bound and solved again until
-        none is (default); or every line at once.  Both reach the same optimum.
+        none is (default); or every line at once.  Either result is exact on
+        every line; from the same start both reach the same optimum on the
+        shipped peak problems, though on a problem with several local optima
+        their different paths may end at different ones.
 
     Raises
     ------
