@@ -31,9 +31,15 @@ from railtune.model.support import Support
 from railtune.model.track import Track
 
 __all__ = [
+    "damper_rows",
     "damper_stiffness_function",
+    "infinite_squarings",
+    "mapped_receptance",
     "receptance_function",
+    "stiffness_rows",
+    "support_rows",
     "support_stiffness_function",
+    "symbolic_receptance",
 ]
 
 SUPPORT_PARAMETERS = tuple(f.name for f in dataclasses.fields(Support))
@@ -125,8 +131,7 @@ def receptance_function(
     frequency = np.asarray(frequency, dtype=float).reshape(-1)
     allowed = SUPPORT_PARAMETERS + (track.damper.parameter_names if track.damper else ())
     p, sym = _symbols(free, allowed, ca.MX)
-    fmap, data = mapped_receptance(track, frequency, force_x, response_x)
-    out = fmap(stiffness_rows(track, frequency, sym), ca.DM(data))
+    out = symbolic_receptance(track, frequency, force_x, response_x, sym)
     n = np.atleast_1d(response_x).size
     return _function("alpha", p, SymComplex(out[:n, :].T, out[n:, :].T))
 
@@ -170,30 +175,68 @@ class _WaveInputs:
         return np.array(cols)
 
 
-def _infinite_squarings(track: Track, frequency: np.ndarray) -> int:
-    """Squarings for the symbolic infinite tail: the bare bay's need plus three.
+def infinite_squarings(track: Track, frequency: np.ndarray) -> int:
+    """Squarings for a fixed-length infinite tail: the bare bay's need plus three.
 
     The bare track decays least (dampers add damping), so its stack of
     2**k bays sets k; three more squarings (8x the bays) are the margin.  The
-    numeric engine, which stops on convergence, checks every result.
+    numeric engine, which stops on convergence, checks every result.  Used where
+    the number cannot depend on the values (symbolic operands, and the jets of
+    :mod:`railtune.derivatives.callback`, which must not square 2**40 bays).
     """
     bare = track.bare().bay_scattering(frequency)
     return min(scattering.limit_squarings(bare) + 3, 60)
 
 
+def _row_omega(frequency: np.ndarray) -> SymComplex:
+    return SymComplex(ca.DM(2 * np.pi * np.asarray(frequency, dtype=float).reshape(1, -1)), 0.0)
+
+
+def support_rows(track: Track, frequency: np.ndarray, values: dict[str, Any]) -> Any:
+    """Return the (2, n_frequency) rows Re k_t, Im k_t of the support, N/m (eq 25).
+
+    The support parameters named in ``values`` (CasADi symbols or expressions)
+    replace the track's; a ``DM`` (numeric) where none is named.
+    """
+    kt = _support_expression(track.support, _row_omega(frequency), values)
+    return ca.vertcat(kt.re, kt.im)
+
+
+def damper_rows(track: Track, frequency: np.ndarray, values: dict[str, Any]) -> Any:
+    """Return the (2, n_frequency) rows Re k_d, Im k_d of the damper, N/m (eq 22).
+
+    The damper parameters named in ``values`` replace the track's; zeros for a
+    bare track; a ``DM`` (numeric) where none is named.
+    """
+    if track.damper is None:
+        return ca.DM.zeros(2, np.asarray(frequency).size)
+    kd = _damper_expression(track.damper, _row_omega(frequency), values)
+    return ca.vertcat(kd.re, kd.im)
+
+
 def stiffness_rows(track: Track, frequency: np.ndarray, values: dict[str, Any]) -> Any:
     """Return the (4, n_frequency) stiffness input of :func:`mapped_receptance`.
 
-    Rows Re k_t, Im k_t, Re k_d, Im k_d (N/m, eqs 25 and 22), with the
-    support and damper parameters named in ``values`` (CasADi symbols or
-    expressions) replacing the track's; numeric where nothing is free.
+    Rows Re k_t, Im k_t, Re k_d, Im k_d (N/m, eqs 25 and 22): :func:`support_rows`
+    over :func:`damper_rows`.
     """
-    omega = SymComplex(ca.DM(2 * np.pi * np.asarray(frequency).reshape(1, -1)), 0.0)
-    kt = _support_expression(track.support, omega, values)
-    zeros = ca.DM.zeros(1, omega.re.numel())
-    kd = (_damper_expression(track.damper, omega, values) if track.damper is not None
-          else SymComplex(zeros, zeros))
-    return ca.vertcat(kt.re, kt.im, kd.re, kd.im)
+    return ca.vertcat(support_rows(track, frequency, values),
+                      damper_rows(track, frequency, values))
+
+
+def symbolic_receptance(track: Track, frequency: np.ndarray, force_x: float,
+                        response_x: Sequence[float], values: dict[str, Any]) -> Any:
+    """Return the receptance as the mapped CasADi graph of the wave engine.
+
+    ``values`` names the support and damper parameters that replace the
+    track's (CasADi symbols or expressions).  Returns (2 n_response,
+    n_frequency): Re alpha at the response points, then Im alpha, m/N
+    (:func:`mapped_receptance` fed with :func:`stiffness_rows`).  CasADi
+    differentiates the whole graph; the reference for
+    :func:`railtune.derivatives.callback.callback_receptance`.
+    """
+    fmap, data = mapped_receptance(track, frequency, force_x, response_x)
+    return fmap(stiffness_rows(track, frequency, values), ca.DM(data))
 
 
 def mapped_receptance(track: Track, frequency: np.ndarray, force_x: float,
@@ -221,7 +264,7 @@ def mapped_receptance(track: Track, frequency: np.ndarray, force_x: float,
     stiffness = [kt, kd] if track.damper is not None else [kt]
     cell = track.cell
     if track.infinite:
-        cell = (*cell[:3], _infinite_squarings(track, frequency))
+        cell = (*cell[:3], infinite_squarings(track, frequency))
     cols = wave_receptance(inputs, x, kind, stiffness, force_x, response, cell)
     cols = [SymComplex(0.0) + c for c in cols]
     out = ca.vertcat(*[ca.SX(c.re) for c in cols], *[ca.SX(c.im) for c in cols])

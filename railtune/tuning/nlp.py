@@ -7,12 +7,18 @@ rail, the supports and the geometry is computed once per scenario, numerically:
 the free rail's wave amplitudes and propagators (:class:`~railtune.engine.freewaves.FreeWaves`)
 and the support stiffness k_t(omega) (eq 25) on the objective's lines.  The
 damper stiffness k_d(omega) (eqs 22, 25) is a CasADi expression of the design
-variables, and the receptance is the wave engine's own per-frequency expression
-(:func:`railtune.derivatives.symbolic.mapped_receptance`: exact, O(log N) star products of
-the periodic bays), mapped over the lines.  CasADi differentiates it all
-(gradients and constraint Jacobians exact); IPOPT's Hessian is its
-limited-memory quasi-Newton approximation, which avoids second derivatives of
-the large mapped expression.
+variables, and the receptance depends on them only through it.  By default
+(``evaluator="callback"``) the receptance is the numpy wave engine run on
+jets inside a CasADi callback
+(:func:`railtune.derivatives.callback.callback_receptance`): it returns alpha
+and the exact d alpha / d k_d per line, and CasADi chains that with its
+derivative of the small k_d expression, so gradients and constraint Jacobians
+are exact and no AD graph of the engine's recursion is interpreted at each
+iteration.  ``evaluator="symbolic"`` builds that graph instead, the wave
+engine's own per-frequency expression mapped over the lines
+(:func:`railtune.derivatives.symbolic.symbolic_receptance`), the reference the
+callback is tested against.  IPOPT's Hessian is its limited-memory
+quasi-Newton approximation, which needs no second derivatives.
 
 Scaling
 -------
@@ -31,18 +37,36 @@ value and the mean is the mean of the values.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from railtune.derivatives.symbolic import mapped_receptance, stiffness_rows
+from railtune.core.errors import RailtuneError
+from railtune.derivatives.callback import callback_receptance
+from railtune.derivatives.symbolic import symbolic_receptance
 from railtune.tuning.ipopt import run_ipopt
 from railtune.tuning.objectives import BandPower, Objective
 from railtune.tuning.spec import Scenario, TuningSpec
 from railtune.tuning.status import Status
 
-__all__ = ["NlpRun", "TuningNlp", "latin_hypercube"]
+__all__ = ["EVALUATORS", "NlpRun", "TuningNlp", "latin_hypercube"]
+
+
+def _symbolic(track, frequency, force_x, response_x, values) -> tuple[Any, None]:
+    return symbolic_receptance(track, frequency, force_x, response_x, values), None
+
+
+EVALUATORS: Mapping[str, Callable[..., tuple[Any, Any]]] = MappingProxyType({
+    "callback": callback_receptance,
+    "symbolic": _symbolic,
+})
+"""How the NLP evaluates the receptance, by name: ``(track, frequency, force_x,
+response_x, values) -> (alpha rows, object to keep alive)``, alpha rows
+(2 n_response, n_lines) as :func:`railtune.derivatives.symbolic.mapped_receptance`."""
 
 
 @dataclass(frozen=True)
@@ -56,14 +80,18 @@ class NlpRun:
     seconds: float
 
 
-def _power(objective: Objective, scenario: Scenario, physical: dict) -> BandPower:
-    """Return the symbolic ``|alpha|^2`` of ``scenario`` that ``objective`` reads."""
+def _power(objective: Objective, scenario: Scenario, physical: dict, evaluator: str,
+           keep: list) -> BandPower:
+    """Return the symbolic ``|alpha|^2`` of ``scenario`` that ``objective`` reads.
+
+    What must outlive the NLP (the evaluator's callback) is appended to ``keep``.
+    """
     case = scenario.case
     track = case.track
     f = case.frequency[objective.lines(case.frequency)]
     response = objective.response_points(case)
-    fmap, data = mapped_receptance(track, f, case.force_x, response)
-    out = fmap(stiffness_rows(track, f, physical), ca.DM(data))
+    out, owner = EVALUATORS[evaluator](track, f, case.force_x, response, physical)
+    keep.append(owner)
     n = response.size
     re, im = out[:n, :].T, out[n:, :].T  # (n_lines, n_response)
     return BandPower(frequency=f, power=re * re + im * im, spacing=track.spacing)
@@ -88,16 +116,26 @@ class TuningNlp:
         The tuning problem.
     reference : damper
         The damper whose objective values normalise the NLP (usually the start).
+    evaluator : str
+        How the receptance is evaluated, a key of :data:`EVALUATORS`:
+        ``"callback"`` (the numpy engine with exact derivatives, fast) or
+        ``"symbolic"`` (CasADi's graph of the engine, the reference).
     """
 
-    def __init__(self, spec: TuningSpec, reference) -> None:
+    def __init__(self, spec: TuningSpec, reference, *, evaluator: str = "callback") -> None:
         start = time.perf_counter()
+        if evaluator not in EVALUATORS:
+            raise RailtuneError(f"unknown NLP evaluator {evaluator!r}; the evaluators are "
+                                f"{', '.join(repr(k) for k in EVALUATORS)}")
         self.spec = spec
+        self.evaluator = evaluator
         n = len(spec.variables)
         z = ca.MX.sym("z", n)
         physical = {v.name: v.to_physical(z[i]) for i, v in enumerate(spec.variables)}
         criterion = spec.objective
-        samples = [{leaf: _power(leaf, s, physical) for leaf in criterion.leaves}
+        self._keep: list = []  # the callbacks inside the expressions must outlive them
+        samples = [{leaf: _power(leaf, s, physical, evaluator, self._keep)
+                    for leaf in criterion.leaves}
                    for s in spec.scenarios]
         first = criterion.leaves[0]
         self._power = ca.Function("power", [z], [s[first].power for s in samples])

@@ -1,0 +1,328 @@
+"""The receptance evaluated by the numpy engine inside CasADi: a callback with an exact Jacobian.
+
+With every damper identical and every support identical, the track's receptance
+on a frequency line is a holomorphic function of two complex numbers, the
+support stiffness k_t(omega) and the damper stiffness k_d(omega) (eqs 25, 22):
+every design variable of the damper reaches the receptance through k_d alone.
+So the NLP needs no AD graph of the wave engine's recursion.  The engine runs
+on :class:`~railtune.derivatives.jet.Jet` numbers, vectorised over the lines,
+and returns alpha and its exact complex derivatives ``alpha' = d alpha / d k``
+(:class:`ReceptanceJets`); a CasADi callback (:class:`ReceptanceCallback`)
+hands CasADi alpha and the Jacobian of (Re alpha, Im alpha) with respect to
+(Re k, Im k), which is block-diagonal over the lines and, because alpha is
+holomorphic, made of the Cauchy-Riemann blocks::
+
+    d(Re alpha, Im alpha) / d(Re k, Im k) = [[Re alpha', -Im alpha'],
+                                             [Im alpha',  Re alpha']]
+
+CasADi chains it with its own derivative of the small k_d(z) expression of the
+design variables, so gradients and constraint Jacobians are exact.  The
+objectives read ``|alpha|^2 = (Re alpha)^2 + (Im alpha)^2``, formed by CasADi
+from these outputs (not holomorphic, so never differentiated as a complex
+function: ``d|alpha|^2 / d Re k = 2 Re(conj(alpha) alpha')``,
+``d|alpha|^2 / d Im k = -2 Im(conj(alpha) alpha')``).
+
+Only the stiffnesses that depend on a variable are callback inputs (in tuning,
+k_d; in a calibration of the supports, k_t as well): a constant k_t costs no
+derivative.  IPOPT evaluates the objective, the constraints and their
+derivatives at the same point one after another, so :class:`ReceptanceJets`
+keeps its last evaluation and the engine runs once per point.
+
+The infinite track uses the fixed number of squarings of its symbolic twin
+(:func:`railtune.derivatives.symbolic.infinite_squarings`), O(log) as before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from railtune.core.errors import RailtuneError
+from railtune.derivatives.jet import Jet
+from railtune.derivatives.symbolic import damper_rows, infinite_squarings, support_rows
+from railtune.engine.wave import wave_receptance
+from railtune.model.track import DAMPER, SLEEPER, Track
+
+__all__ = ["ReceptanceCallback", "ReceptanceJets", "callback_receptance"]
+
+
+class ReceptanceJets:
+    """The track's receptance and its exact derivatives with respect to k_t and k_d.
+
+    Everything but the stiffnesses (free waves, spring positions, the
+    periodic cell) is fixed at construction; :meth:`evaluate` takes the
+    stiffness of each seeded kind and runs the wave engine once on jets.
+
+    Parameters
+    ----------
+    track : Track
+        The track (its geometry and rail; its stiffnesses are not used).
+    frequency : array_like, shape (n_frequency,)
+        Frequency lines, Hz.
+    force_x : float
+        Force position, m.
+    response_x : array_like, shape (n_response,)
+        Response positions, m.
+    fixed : mapping of int to complex ndarray
+        The stiffness (N/m, shape (n_frequency,)) of each kind that is not
+        seeded, by spring kind (:data:`railtune.model.track.SLEEPER`, ``DAMPER``).
+    seeded : sequence of int
+        The spring kinds whose stiffness is an input, in input order.
+    """
+
+    def __init__(self, track: Track, frequency: np.ndarray, force_x: float,
+                 response_x: np.ndarray, fixed: Mapping[int, np.ndarray],
+                 seeded: Sequence[int]) -> None:
+        frequency = np.asarray(frequency, dtype=float).reshape(-1)
+        self.n_frequency = frequency.size
+        self.force_x = track.check_position(float(force_x), "force position")
+        self.response_x = np.array([track.check_position(float(x), "response position")
+                                    for x in np.atleast_1d(response_x)])
+        self.seeded = tuple(seeded)
+        points = np.append(self.response_x, self.force_x)
+        self._x, self._kind, _ = track.springs(frequency[:1], (points.min(), points.max()))
+        kinds = (SLEEPER, DAMPER) if track.damper is not None else (SLEEPER,)
+        missing = set(kinds) - set(fixed) - set(self.seeded)
+        if missing or set(fixed) & set(self.seeded):
+            raise RailtuneError(f"every spring kind {kinds} must be fixed or seeded exactly once, "
+                             f"got fixed {sorted(fixed)} and seeded {list(self.seeded)}")
+        self._stiffness = [np.asarray(fixed[k], dtype=complex) if k in fixed else None
+                           for k in kinds]
+        self._waves = track.rail.free_waves(frequency)
+        cell = track.cell
+        if track.infinite:
+            cell = (*cell[:3], infinite_squarings(track, frequency))
+        self._cell = cell
+        self._last: tuple | None = None
+        self.engine_runs = 0
+
+    def evaluate(self, stiffness: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Return alpha and its derivative with respect to each seeded stiffness.
+
+        Parameters
+        ----------
+        stiffness : sequence of complex ndarray, shape (n_frequency,)
+            The stiffness of each seeded kind, N/m, in :attr:`seeded` order.
+
+        Returns
+        -------
+        alpha : ndarray of complex, shape (n_frequency, n_response)
+            Receptance, m/N.
+        derivative : ndarray of complex, shape (n_seeded, n_frequency, n_response)
+            ``d alpha / d k`` of each seeded kind, m/N per N/m.
+
+        Notes
+        -----
+        The last input and its result are kept: the same stiffnesses again
+        (IPOPT asks the objective, the constraints and their derivatives at one
+        point) cost no engine run.
+        """
+        stiffness = [np.asarray(k, dtype=complex).reshape(-1) for k in stiffness]
+        last = self._last
+        if last is not None and all(np.array_equal(a, b)
+                                    for a, b in zip(last[0], stiffness, strict=True)):
+            return last[1], last[2]
+        springs = list(self._stiffness)
+        for seed, (kind, k) in enumerate(zip(self.seeded, stiffness, strict=True)):
+            springs[kind] = Jet.seeded(k, seed, len(self.seeded))
+        cols = wave_receptance(self._waves, self._x, self._kind, springs, self.force_x,
+                               self.response_x, self._cell)
+        shape = (self.n_frequency,)
+        alpha = np.stack([np.broadcast_to(_value(c), shape) for c in cols], axis=-1)
+        deriv = np.stack([np.broadcast_to(_deriv(c), (len(self.seeded), *shape)) for c in cols],
+                         axis=-1)
+        self.engine_runs += 1
+        self._last = (stiffness, alpha, deriv)
+        return alpha, deriv
+
+
+def _value(x: Any) -> Any:
+    return x.value if type(x) is Jet else x
+
+
+def _deriv(x: Any) -> Any:
+    return x.deriv if type(x) is Jet else 0.0  # nothing seeded: no derivative
+
+
+def _complex(rows: Any) -> np.ndarray:
+    """Return rows (Re, Im) of shape (2, n) as n complex numbers."""
+    rows = np.asarray(rows, dtype=float)
+    return rows[0] + 1j * rows[1]
+
+
+def _alpha_rows(alpha: np.ndarray) -> np.ndarray:
+    """Return alpha (n_frequency, n_response) as (2 n_response, n_frequency): Re rows, Im rows."""
+    return np.concatenate([alpha.real, alpha.imag], axis=1).T
+
+
+def _jacobian_sparsity(n_frequency: int, n_response: int) -> ca.Sparsity:
+    """Return the pattern of d vec(alpha rows) / d vec(k rows): one 2m x 2 block per line.
+
+    Output entry (r, l) of the (2m, n) alpha rows is number ``r + 2m l``
+    (column-major), input entry (c, l) of the (2, n) stiffness rows ``c + 2 l``.
+    """
+    m2 = 2 * n_response
+    rows = (m2 * (np.arange(2 * n_frequency) // 2))[:, None] + np.arange(m2)
+    colind = np.arange(2 * n_frequency + 1) * m2
+    return ca.Sparsity(m2 * n_frequency, 2 * n_frequency, colind.tolist(),
+                       rows.ravel().tolist())
+
+
+def _jacobian_nonzeros(deriv: np.ndarray) -> np.ndarray:
+    """Return the nonzeros of one seed's Jacobian block in :func:`_jacobian_sparsity` order.
+
+    Per line, the column d/d Re k holds (Re alpha', Im alpha') and the column
+    d/d Im k holds (-Im alpha', Re alpha') (alpha is holomorphic in k).
+    """
+    return np.concatenate([deriv.real, deriv.imag, -deriv.imag, deriv.real], axis=1).ravel()
+
+
+class ReceptanceCallback(ca.Callback):
+    """CasADi function ``(k rows of each seeded kind) -> alpha rows``, numpy inside.
+
+    Inputs: per seeded kind, the (2, n_frequency) rows Re k, Im k (N/m).
+    Output: the (2 n_response, n_frequency) rows Re alpha, Im alpha (m/N), the
+    layout of :func:`railtune.derivatives.symbolic.mapped_receptance`.  Its
+    Jacobian is exact (:class:`_ReceptanceJacobian`); second derivatives are
+    not provided (IPOPT runs with a quasi-Newton Hessian).
+
+    The Python object must outlive every CasADi function that calls it.
+    """
+
+    def __init__(self, name: str, jets: ReceptanceJets) -> None:
+        ca.Callback.__init__(self)
+        self.jets = jets
+        self._sparsity = _jacobian_sparsity(jets.n_frequency, jets.response_x.size)
+        self._jacobian = None
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        """One input per seeded stiffness."""
+        return len(self.jets.seeded)
+
+    def get_n_out(self) -> int:
+        """One output, the alpha rows."""
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        """``k_t`` for the support's stiffness, ``k_d`` for the damper's."""
+        return {SLEEPER: "k_t", DAMPER: "k_d"}[self.jets.seeded[i]]
+
+    def get_name_out(self, i: int) -> str:
+        """``alpha``."""
+        return "alpha"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        """Dense (2, n_frequency)."""
+        return ca.Sparsity.dense(2, self.jets.n_frequency)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        """Dense (2 n_response, n_frequency)."""
+        return ca.Sparsity.dense(2 * self.jets.response_x.size, self.jets.n_frequency)
+
+    def eval(self, arg: list) -> list:
+        """Return the alpha rows at the given stiffness rows."""
+        alpha, _ = self.jets.evaluate([_complex(a) for a in arg])
+        return [ca.DM(_alpha_rows(alpha))]
+
+    def has_jac_sparsity(self, oind: int, iind: int) -> bool:
+        """Return True: the pattern is block-diagonal over the lines."""
+        return True
+
+    def get_jac_sparsity(self, oind: int, iind: int, symmetric: bool) -> ca.Sparsity:
+        """Return the block-diagonal pattern (:func:`_jacobian_sparsity`)."""
+        return self._sparsity
+
+    def has_jacobian(self) -> bool:
+        """Return True: the Jacobian is exact, from the jets."""
+        return True
+
+    def get_jacobian(self, name: str, inames: list, onames: list, opts: dict) -> ca.Function:
+        """Return the Jacobian callback (kept alive by this object)."""
+        self._jacobian = _ReceptanceJacobian(name, self, inames, onames, opts)
+        return self._jacobian
+
+
+class _ReceptanceJacobian(ca.Callback):
+    """The Jacobian of :class:`ReceptanceCallback`: one block per seeded stiffness.
+
+    Inputs: the callback's inputs, then its (unused) output; outputs
+    ``d vec(alpha rows) / d vec(k rows)`` per seeded kind.
+    """
+
+    def __init__(self, name: str, parent: ReceptanceCallback, inames: list, onames: list,
+                 opts: dict) -> None:
+        ca.Callback.__init__(self)
+        self._parent = parent
+        self._inames, self._onames = list(inames), list(onames)
+        self.construct(name, opts)
+
+    def get_n_in(self) -> int:
+        """Return the number of the parent's inputs and outputs."""
+        return len(self._inames)
+
+    def get_n_out(self) -> int:
+        """One block per seeded stiffness."""
+        return len(self._onames)
+
+    def get_name_in(self, i: int) -> str:
+        """CasADi's names."""
+        return self._inames[i]
+
+    def get_name_out(self, i: int) -> str:
+        """CasADi's names."""
+        return self._onames[i]
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        """Return the parent's input sparsity; the nominal output is not read (empty)."""
+        parent = self._parent
+        if i < parent.n_in():
+            return parent.sparsity_in(i)
+        return ca.Sparsity(*parent.size_out(0))
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        """Return the block-diagonal pattern."""
+        return self._parent._sparsity
+
+    def eval(self, arg: list) -> list:
+        """Return each seeded stiffness's Jacobian block."""
+        parent = self._parent
+        _, deriv = parent.jets.evaluate([_complex(a) for a in arg[:parent.n_in()]])
+        return [ca.DM(parent._sparsity, _jacobian_nonzeros(d)) for d in deriv]
+
+
+def callback_receptance(track: Track, frequency: np.ndarray, force_x: float,
+                        response_x: Sequence[float], values: dict[str, Any]
+                        ) -> tuple[Any, ReceptanceCallback | None]:
+    """Return the receptance as a numpy-evaluated CasADi callback of the stiffnesses.
+
+    The same quantity as :func:`railtune.derivatives.symbolic.symbolic_receptance`:
+    ``values`` names the support and damper parameters that replace the
+    track's (CasADi symbols or expressions); k_t and k_d are CasADi
+    expressions of them (:func:`~railtune.derivatives.symbolic.support_rows`,
+    :func:`~railtune.derivatives.symbolic.damper_rows`), and the receptance is
+    :class:`ReceptanceCallback` of those that are not constant.
+
+    Returns
+    -------
+    alpha : casadi.MX or casadi.DM, shape (2 n_response, n_frequency)
+        Re alpha at the response points, then Im alpha, m/N.
+    callback : ReceptanceCallback or None
+        The callback in ``alpha``, which the caller must keep alive while it
+        uses ``alpha`` (None when nothing is symbolic: ``alpha`` is numeric).
+    """
+    frequency = np.asarray(frequency, dtype=float).reshape(-1)
+    rows = {SLEEPER: support_rows(track, frequency, values)}
+    if track.damper is not None:
+        rows[DAMPER] = damper_rows(track, frequency, values)
+    fixed = {k: _complex(r) for k, r in rows.items() if isinstance(r, ca.DM)}
+    seeded = [k for k in rows if k not in fixed]
+    jets = ReceptanceJets(track, frequency, force_x, np.atleast_1d(response_x), fixed, seeded)
+    if not seeded:
+        alpha, _ = jets.evaluate([])
+        return ca.DM(_alpha_rows(alpha)), None
+    callback = ReceptanceCallback("alpha", jets)
+    return callback(*[rows[k] for k in seeded]), callback
