@@ -5,7 +5,10 @@
    end (a fresh process, as a user runs it), against scipy's
    differential_evolution on railtune's fast numpy evaluator, timed until it
    reaches railtune's objective within 0.5 %.  Also the cost of one NLP
-   evaluation of objective, constraints and their derivatives.
+   evaluation of objective, constraints and their derivatives, with the
+   numpy-evaluated receptance callback (the default) and with CasADi's
+   symbolic graph of the engine, in the same run (best of 3), and the NLP's
+   share of the in-process solve with each.
 2. Relaxation benefit across the problem suite: IPOPT from the convex
    relaxation and from the midpoint of the bounds against the best known
    objective (best over those starts, a multistart and differential evolution).
@@ -77,6 +80,44 @@ def _within(value: float, target: float, spec) -> bool:
     return value <= target * 1.005
 
 
+def nlp_evaluation_ms(spec, reference, damper, evaluator: str, count: int = 10,
+                      rounds: int = 3) -> tuple[float, int]:
+    """Return the cost (ms) of one NLP evaluation (f, g, grad f, jac g) near ``damper``.
+
+    And the number of constraints.
+
+    Best of ``rounds`` rounds, each the mean of ``count`` evaluations at distinct
+    points (the callback keeps its last evaluation: the same point again would
+    cost nothing).
+    """
+    nlp = TuningNlp(spec, reference, evaluator=evaluator)
+    x = nlp.nlp["x"]
+    fg = ca.Function("fg", [x], [nlp.nlp["f"], nlp.nlp["g"], ca.gradient(nlp.nlp["f"], x),
+                                 ca.jacobian(nlp.nlp["g"], x)])
+    x0 = nlp.initial_x(spec.scaled(damper))
+    fg(x0)
+    best = np.inf
+    for r in range(rounds):
+        points = [x0 + 1e-7 * (r * count + i + 1) for i in range(count)]
+        t0 = time.perf_counter()
+        for point in points:
+            fg(point)
+        best = min(best, (time.perf_counter() - t0) / count * 1e3)
+    return best, nlp.lbg.size
+
+
+def nlp_solve_seconds(spec, start, evaluator: str, rounds: int = 3) -> tuple[float, int]:
+    """Return the best-of-``rounds`` time (s) and iterations of building and running the NLP."""
+    best, iterations = np.inf, 0
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        nlp = TuningNlp(spec, start, evaluator=evaluator)
+        run = nlp.solve(spec.scaled(start), spec.solver.max_iter, spec.solver.tol,
+                        spec.solver.ipopt)
+        best, iterations = min(best, time.perf_counter() - t0), run.iterations
+    return best, iterations
+
+
 def paper_problem(quick: bool) -> list[str]:
     """Target 1: end-to-end solve against differential evolution, and NLP evaluation cost."""
     path = SUITE / "tune-d595-peak.toml"
@@ -86,28 +127,25 @@ def paper_problem(quick: bool) -> list[str]:
     subprocess.run([sys.executable, "-m", "railtune", "solve", str(path)],
                    capture_output=True, text=True, check=True)
     cli_seconds = time.perf_counter() - start
-    result = solve(problem)
+    result = min((solve(problem) for _ in range(3)), key=lambda r: r.solver.seconds)
     target = spec.merit(result.damper)
     de, state, de_seconds = de_search(spec, target, maxiter=20 if quick else 1000)
     reached = state["reached"]
-    nlp = TuningNlp(spec, result.start.damper)
-    fg = ca.Function("fg", [nlp.nlp["x"]], [nlp.nlp["f"], nlp.nlp["g"],
-                                            ca.gradient(nlp.nlp["f"], nlp.nlp["x"]),
-                                            ca.jacobian(nlp.nlp["g"], nlp.nlp["x"])])
-    x0 = nlp.initial_x(spec.scaled(result.damper))
-    fg(x0)
-    repeat = 20
-    t0 = time.perf_counter()
-    for _ in range(repeat):
-        fg(x0)
-    eval_ms = (time.perf_counter() - t0) / repeat * 1e3
+    start_damper = result.start.damper
+    eval_ms = {e: nlp_evaluation_ms(spec, start_damper, result.damper, e,
+                                    count=3 if quick else 10)
+               for e in ("callback", "symbolic")}
+    nlp_seconds = {e: nlp_solve_seconds(spec, start_damper, e, rounds=1 if quick else 3)
+                   for e in ("callback", "symbolic")}
+    relaxation = result.solver.relaxation_seconds
     lines = [
         "## Paper problem: tune-d595-peak (595 mm, N = 200, k1 and k2 free, 381 lines, peak)",
         "",
         f"- `railtune solve` end to end (new process, imports included): **{cli_seconds:.2f} s** "
-        f"(target <= 10 s); in process {result.solver.seconds:.2f} s, status "
-        f"{result.status.value}, {result.solver.iterations} IPOPT iterations, relaxation "
-        f"{result.solver.relaxation_seconds:.2f} s",
+        f"(target <= 1.6 s); in process (best of 3) **{result.solver.seconds:.2f} s** (target "
+        f"<= 0.4 s): relaxation {relaxation:.2f} s, NLP (build and IPOPT) "
+        f"{result.solver.seconds - relaxation:.2f} s; status {result.status.value}, "
+        f"{result.solver.iterations} IPOPT iterations",
         f"- tuned: k1 = {result.damper.k1 / 1e6:.3f} MN/m, k2 = {result.damper.k2 / 1e6:.3f} MN/m,"
         f" natural frequencies {result.natural_frequencies_hz[0]:.1f} / "
         f"{result.natural_frequencies_hz[1]:.1f} Hz, peak {result.objective.value:.4e} m/N",
@@ -119,7 +157,7 @@ def paper_problem(quick: bool) -> list[str]:
         f"and {state['evals']} evaluations to {de.fun:.4e} "
         f"({'within' if de_ok else 'NOT within'} 0.5 % of railtune's); "
         f"in-process railtune / DE time ratio **{de_seconds / result.solver.seconds:.1f}x** "
-        f"(target >= 10x)")
+        f"(target >= 1x)")
     if reached:
         lines.append(
             f"- DE's best first came within 0.5 % after {reached[0]:.2f} s and {reached[1]} "
@@ -128,8 +166,16 @@ def paper_problem(quick: bool) -> list[str]:
     else:
         lines.append(f"- differential_evolution did not come within 0.5 % in {de_seconds:.1f} s "
                      f"({state['evals']} evaluations; best {de.fun:.4e})")
-    lines.append(f"- one NLP evaluation of objective, constraints, gradient and constraint "
-                 f"Jacobian ({nlp.lbg.size} constraints): **{eval_ms:.1f} ms** (target <= 10 ms)")
+    (fast, rows), (twin, _) = eval_ms["callback"], eval_ms["symbolic"]
+    lines += [
+        f"- one NLP evaluation of objective, constraints, gradient and constraint Jacobian "
+        f"({rows} constraints), best of 3: numpy-evaluated callback **{fast:.1f} ms** (target "
+        f"<= 7 ms), CasADi's symbolic graph {twin:.1f} ms: the callback is "
+        f"**{twin / fast:.1f}x** faster",
+        f"- the NLP alone from the relaxation's start (build and IPOPT, best of 3): callback "
+        f"{nlp_seconds['callback'][0]:.2f} s ({nlp_seconds['callback'][1]} iterations), "
+        f"symbolic {nlp_seconds['symbolic'][0]:.2f} s ({nlp_seconds['symbolic'][1]} iterations)",
+    ]
     return lines
 
 

@@ -14,6 +14,7 @@ same route, with exact derivatives of k_t; a constant k_t is no input.
 import dataclasses
 import re
 import tomllib
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -29,10 +30,8 @@ from railtune.model.track import DAMPER, INFINITE
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.nlp import TuningNlp
 
-PROBLEM_NAMES = ["tune-d544-peak", "tune-d595-band-average", "tune-d595-band-level",
-                 "tune-d595-decay-rate", "tune-d595-infinite-band-level", "tune-d595-peak",
-                 "tune-fig5-above-ppr", "tune-loss-factors", "tune-mass-budget",
-                 "tune-parallel", "tune-robust-spacing", "tune-three-mass", "tune-uic60"]
+PROBLEM_NAMES = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "problems"
+                                          / "tuning").glob("*.toml"))
 ORIGINAL = {"tune-d595-peak", "tune-d595-infinite-band-level", "tune-mass-budget"}
 """Checked as shipped (N = 200 or infinite, 381 lines); the others on fewer sleepers and lines."""
 
@@ -80,6 +79,7 @@ def central_differences(values, x, h=1e-6):
 @pytest.mark.parametrize("name", PROBLEM_NAMES)
 def test_callback_nlp_equals_symbolic_nlp(problems_dir, name):
     """Powers, f, g, grad f and jac g of the two evaluators: 1e-10; derivatives = FD."""
+    assert len(PROBLEM_NAMES) >= 13 and ORIGINAL <= set(PROBLEM_NAMES)
     spec = load(problems_dir, name).tuning
     rng = np.random.default_rng(5)
     z = rng.uniform(0.2, 0.8, len(spec.variables))
@@ -116,7 +116,7 @@ def test_the_engine_runs_once_per_point(problems_dir):
     """IPOPT asks f, g, grad f and jac g at one point: one engine run (the last is kept)."""
     spec = load(problems_dir, "tune-d595-band-level").tuning
     nlp = TuningNlp(spec, spec.midpoint())
-    (callback,) = (c for c in nlp._keep if c is not None)
+    (callback,) = nlp.callbacks
     assert isinstance(callback, ReceptanceCallback)
     x = nlp.nlp["x"]
     functions = [ca.Function(n, [x], [e]) for n, e in (
@@ -133,7 +133,7 @@ def test_a_constant_support_stiffness_is_no_input(problems_dir):
     """In tuning only k_d reaches the callback: no derivative of k_t is computed."""
     spec = load(problems_dir, "tune-d595-peak").tuning
     nlp = TuningNlp(spec, spec.midpoint())
-    (callback,) = (c for c in nlp._keep if c is not None)
+    (callback,) = nlp.callbacks
     assert callback.n_in() == 1 and callback.name_in(0) == "k_d"
     assert callback.jets.seeded == (DAMPER,)
 
@@ -256,3 +256,16 @@ def test_callback_jacobian_is_the_cauchy_riemann_block_and_gives_the_power_slope
     value, jet_deriv = jets.evaluate([kd])
     np.testing.assert_allclose(value, alpha, rtol=1e-14)
     np.testing.assert_allclose(jet_deriv[0], deriv, rtol=1e-12)
+
+
+def test_benchmark_measures_both_evaluators(problems_dir):
+    """``benchmarks/bench_tuning.py``'s evaluation-cost and NLP-solve timers run (smoke test)."""
+    from benchmarks.bench_tuning import nlp_evaluation_ms, nlp_solve_seconds
+
+    spec = load(problems_dir, "tune-d595-peak", original=False).tuning
+    for evaluator in ("callback", "symbolic"):
+        ms, rows = nlp_evaluation_ms(spec, spec.midpoint(), spec.midpoint(), evaluator,
+                                     count=1, rounds=1)
+        assert ms > 0 and rows == 40
+        seconds, iterations = nlp_solve_seconds(spec, spec.midpoint(), evaluator, rounds=1)
+        assert seconds > 0 and iterations > 0

@@ -91,7 +91,8 @@ def _power(objective: Objective, scenario: Scenario, physical: dict, evaluator: 
     f = case.frequency[objective.lines(case.frequency)]
     response = objective.response_points(case)
     out, owner = EVALUATORS[evaluator](track, f, case.force_x, response, physical)
-    keep.append(owner)
+    if owner is not None:
+        keep.append(owner)
     n = response.size
     re, im = out[:n, :].T, out[n:, :].T  # (n_lines, n_response)
     return BandPower(frequency=f, power=re * re + im * im, spacing=track.spacing)
@@ -174,6 +175,14 @@ class TuningNlp:
         self.nlp = {"x": x, "f": f, "g": g}
         self.f_and_grad = ca.Function("f_grad", [x], [f, ca.gradient(f, x)])
         self.build_seconds = time.perf_counter() - start
+
+    @property
+    def callbacks(self) -> tuple:
+        """The receptance callbacks inside the NLP, one per scenario and objective.
+
+        None for the symbolic evaluator.
+        """
+        return tuple(self._keep)
 
     def _add_damper_constraints(self, physical, constraints, lower, upper) -> None:
         spec = self.spec
