@@ -180,7 +180,7 @@ class TuningNlp:
     def callbacks(self) -> tuple:
         """The receptance callbacks inside the NLP, one per scenario and objective.
 
-        None for the symbolic evaluator.
+        Empty for the symbolic evaluator.
         """
         return tuple(self._keep)
 
