@@ -81,14 +81,13 @@ def _within(value: float, target: float, spec) -> bool:
 
 
 def nlp_evaluation_ms(spec, reference, damper, evaluator: str, count: int = 10,
-                      rounds: int = 3) -> tuple[float, int]:
-    """Return the cost (ms) of one NLP evaluation (f, g, grad f, jac g) near ``damper``.
+                      rounds: int = 3) -> tuple[float, float, int]:
+    """Return the cost of one NLP evaluation (f, g, grad f, jac g) near ``damper``.
 
-    And the number of constraints.
-
-    Best of ``rounds`` rounds, each the mean of ``count`` evaluations at distinct
-    points (the callback keeps its last evaluation: the same point again would
-    cost nothing).
+    Wall-clock and CPU time (ms; on a shared machine the CPU time is the steadier
+    reading), best of ``rounds`` rounds, each the mean of ``count`` evaluations at
+    distinct points (the callback keeps its last evaluation: the same point again
+    would cost nothing); and the number of constraints.
     """
     nlp = TuningNlp(spec, reference, evaluator=evaluator)
     x = nlp.nlp["x"]
@@ -96,14 +95,15 @@ def nlp_evaluation_ms(spec, reference, damper, evaluator: str, count: int = 10,
                                  ca.jacobian(nlp.nlp["g"], x)])
     x0 = nlp.initial_x(spec.scaled(damper))
     fg(x0)
-    best = np.inf
+    wall = cpu = np.inf
     for r in range(rounds):
         points = [x0 + 1e-7 * (r * count + i + 1) for i in range(count)]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for point in points:
             fg(point)
-        best = min(best, (time.perf_counter() - t0) / count * 1e3)
-    return best, nlp.lbg.size
+        wall = min(wall, (time.perf_counter() - t0) / count * 1e3)
+        cpu = min(cpu, (time.process_time() - c0) / count * 1e3)
+    return wall, cpu, nlp.lbg.size
 
 
 def nlp_solve_seconds(spec, start, evaluator: str, rounds: int = 3) -> tuple[float, int]:
@@ -166,12 +166,12 @@ def paper_problem(quick: bool) -> list[str]:
     else:
         lines.append(f"- differential_evolution did not come within 0.5 % in {de_seconds:.1f} s "
                      f"({state['evals']} evaluations; best {de.fun:.4e})")
-    (fast, rows), (twin, _) = eval_ms["callback"], eval_ms["symbolic"]
+    (fast, fast_cpu, rows), (twin, twin_cpu, _) = eval_ms["callback"], eval_ms["symbolic"]
     lines += [
         f"- one NLP evaluation of objective, constraints, gradient and constraint Jacobian "
         f"({rows} constraints), best of 3: numpy-evaluated callback **{fast:.1f} ms** (target "
-        f"<= 7 ms), CasADi's symbolic graph {twin:.1f} ms: the callback is "
-        f"**{twin / fast:.1f}x** faster",
+        f"<= 7 ms; CPU {fast_cpu:.1f} ms), CasADi's symbolic graph {twin:.1f} ms (CPU "
+        f"{twin_cpu:.1f} ms): the callback is **{twin / fast:.1f}x** faster",
         f"- the NLP alone from the relaxation's start (build and IPOPT, best of 3): callback "
         f"{nlp_seconds['callback'][0]:.2f} s ({nlp_seconds['callback'][1]} iterations), "
         f"symbolic {nlp_seconds['symbolic'][0]:.2f} s ({nlp_seconds['symbolic'][1]} iterations)",

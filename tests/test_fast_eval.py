@@ -264,8 +264,8 @@ def test_benchmark_measures_both_evaluators(problems_dir):
 
     spec = load(problems_dir, "tune-d595-peak", original=False).tuning
     for evaluator in ("callback", "symbolic"):
-        ms, rows = nlp_evaluation_ms(spec, spec.midpoint(), spec.midpoint(), evaluator,
-                                     count=1, rounds=1)
-        assert ms > 0 and rows == 40
+        ms, cpu, rows = nlp_evaluation_ms(spec, spec.midpoint(), spec.midpoint(), evaluator,
+                                          count=1, rounds=1)
+        assert ms > 0 and cpu >= 0 and rows == 40
         seconds, iterations = nlp_solve_seconds(spec, spec.midpoint(), evaluator, rounds=1)
         assert seconds > 0 and iterations > 0
