@@ -26,6 +26,7 @@ from railtune.derivatives.callback import ReceptanceCallback, callback_receptanc
 from railtune.derivatives.jet import Jet
 from railtune.derivatives.sensitivity import receptance_sensitivity
 from railtune.derivatives.symbolic import SUPPORT_PARAMETERS, symbolic_receptance
+from railtune.engine.wave import wave_receptance
 from railtune.model.track import DAMPER, INFINITE
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.nlp import TuningNlp
@@ -236,26 +237,43 @@ def test_jet_arithmetic_against_dual_and_calculus():
     np.testing.assert_allclose(one.deriv, f(Dual(k, np.ones_like(k)), s).deriv, rtol=1e-14)
 
 
+def _dual_receptance(track, frequency, force_x, response_x):
+    """Return alpha and d alpha / d k_d from the engine run on Dual numbers (the reference)."""
+    points = np.append(response_x, force_x)
+    x, kind, stiffness = track.springs(frequency, (points.min(), points.max()))
+    stiffness[DAMPER] = Dual(stiffness[DAMPER], np.ones_like(stiffness[DAMPER]))
+    cols = wave_receptance(track.rail.free_waves(frequency), x, kind, stiffness, force_x,
+                           np.asarray(response_x, dtype=float), track.cell)
+    return (np.stack([c.value for c in cols], axis=-1),
+            np.stack([c.deriv for c in cols], axis=-1))
+
+
+@pytest.mark.parametrize("sleepers", [30, INFINITE])
+def test_jets_in_the_engine_equal_dual_numbers(problems_dir, sleepers):
+    """receptance_sensitivity (jets; the relaxation's linearisation) = the engine on Duals."""
+    track, case = _track(problems_dir, sleepers)
+    response = case.force_x + np.array([0.0, 0.9, -2.0])
+    alpha, deriv = receptance_sensitivity(track, case.frequency, case.force_x, response)
+    alpha_dual, deriv_dual = _dual_receptance(track, case.frequency, case.force_x, response)
+    np.testing.assert_allclose(alpha, alpha_dual, rtol=1e-13)
+    np.testing.assert_allclose(deriv, deriv_dual, rtol=1e-11)
+
+
 def test_callback_jacobian_is_the_cauchy_riemann_block_and_gives_the_power_slope(problems_dir):
     """d|alpha|^2/dRe k = 2 Re(conj(a) a'), d|alpha|^2/dIm k = -2 Im(conj(a) a')."""
     track, case = _track(problems_dir, 30)
     f = case.frequency
-    alpha, deriv = receptance_sensitivity(track, f, case.force_x, [case.force_x])
+    a, d = (v[:, 0] for v in _dual_receptance(track, f, case.force_x, [case.force_x]))
     kd = track.damper.dynamic_stiffness(f)
     rows = ca.MX.sym("k", 2, f.size)
     _, callback = callback_receptance(track, f, case.force_x, [case.force_x],
                                       {"k1": ca.MX.sym("k1")})
-    jets = callback.jets
     out = callback(rows)
     power = ca.sum2(out[0, :] ** 2 + out[1, :] ** 2)
     slope = ca.Function("s", [rows], [ca.jacobian(power, rows)])
     got = np.array(slope(np.array([kd.real, kd.imag]))).reshape(f.size, 2)
-    a, d = alpha[:, 0], deriv[:, 0]
-    np.testing.assert_allclose(got[:, 0], 2 * np.real(np.conj(a) * d), rtol=1e-12)
-    np.testing.assert_allclose(got[:, 1], -2 * np.imag(np.conj(a) * d), rtol=1e-12)
-    value, jet_deriv = jets.evaluate([kd])
-    np.testing.assert_allclose(value, alpha, rtol=1e-14)
-    np.testing.assert_allclose(jet_deriv[0], deriv, rtol=1e-12)
+    np.testing.assert_allclose(got[:, 0], 2 * np.real(np.conj(a) * d), rtol=1e-11)
+    np.testing.assert_allclose(got[:, 1], -2 * np.imag(np.conj(a) * d), rtol=1e-11)
 
 
 def test_benchmark_measures_both_evaluators(problems_dir):

@@ -7,10 +7,10 @@ every design variable of the damper reaches the receptance through k_d alone.
 So the NLP needs no AD graph of the wave engine's recursion.  The engine runs
 on :class:`~railtune.derivatives.jet.Jet` numbers, vectorised over the lines,
 and returns alpha and its exact complex derivatives ``alpha' = d alpha / d k``
-(:class:`ReceptanceJets`); a CasADi callback (:class:`ReceptanceCallback`)
-hands CasADi alpha and the Jacobian of (Re alpha, Im alpha) with respect to
-(Re k, Im k), which is block-diagonal over the lines and, because alpha is
-holomorphic, made of the Cauchy-Riemann blocks::
+(:class:`~railtune.derivatives.sensitivity.ReceptanceJets`); a CasADi callback
+(:class:`ReceptanceCallback`) hands CasADi alpha and the Jacobian of
+(Re alpha, Im alpha) with respect to (Re k, Im k), which is block-diagonal over
+the lines and, because alpha is holomorphic, made of the Cauchy-Riemann blocks::
 
     d(Re alpha, Im alpha) / d(Re k, Im k) = [[Re alpha', -Im alpha'],
                                              [Im alpha',  Re alpha']]
@@ -25,126 +25,26 @@ function: ``d|alpha|^2 / d Re k = 2 Re(conj(alpha) alpha')``,
 Only the stiffnesses that depend on a variable are callback inputs (in tuning,
 k_d; in a calibration of the supports, k_t as well): a constant k_t costs no
 derivative.  IPOPT evaluates the objective, the constraints and their
-derivatives at the same point one after another, so :class:`ReceptanceJets`
-keeps its last evaluation and the engine runs once per point.
+derivatives at the same point one after another, so the jets keep their last
+evaluation and the engine runs once per point.
 
 The infinite track uses the fixed number of squarings of its symbolic twin
-(:func:`railtune.derivatives.symbolic.infinite_squarings`), O(log) as before.
+(:func:`railtune.derivatives.sensitivity.infinite_squarings`), O(log) as before.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from railtune.core.errors import RailtuneError
-from railtune.derivatives.jet import Jet
-from railtune.derivatives.symbolic import damper_rows, infinite_squarings, support_rows
-from railtune.engine.wave import wave_receptance
+from railtune.derivatives.sensitivity import ReceptanceJets
+from railtune.derivatives.symbolic import damper_rows, support_rows
 from railtune.model.track import DAMPER, SLEEPER, Track
 
-__all__ = ["ReceptanceCallback", "ReceptanceJets", "callback_receptance"]
-
-
-class ReceptanceJets:
-    """The track's receptance and its exact derivatives with respect to k_t and k_d.
-
-    Everything but the stiffnesses (free waves, spring positions, the
-    periodic cell) is fixed at construction; :meth:`evaluate` takes the
-    stiffness of each seeded kind and runs the wave engine once on jets.
-
-    Parameters
-    ----------
-    track : Track
-        The track (its geometry and rail; its stiffnesses are not used).
-    frequency : array_like, shape (n_frequency,)
-        Frequency lines, Hz.
-    force_x : float
-        Force position, m.
-    response_x : array_like, shape (n_response,)
-        Response positions, m.
-    fixed : mapping of int to complex ndarray
-        The stiffness (N/m, shape (n_frequency,)) of each kind that is not
-        seeded, by spring kind (:data:`railtune.model.track.SLEEPER`, ``DAMPER``).
-    seeded : sequence of int
-        The spring kinds whose stiffness is an input, in input order.
-    """
-
-    def __init__(self, track: Track, frequency: np.ndarray, force_x: float,
-                 response_x: np.ndarray, fixed: Mapping[int, np.ndarray],
-                 seeded: Sequence[int]) -> None:
-        frequency = np.asarray(frequency, dtype=float).reshape(-1)
-        self.n_frequency = frequency.size
-        self.force_x = track.check_position(float(force_x), "force position")
-        self.response_x = np.array([track.check_position(float(x), "response position")
-                                    for x in np.atleast_1d(response_x)])
-        self.seeded = tuple(seeded)
-        points = np.append(self.response_x, self.force_x)
-        self._x, self._kind, _ = track.springs(frequency[:1], (points.min(), points.max()))
-        kinds = (SLEEPER, DAMPER) if track.damper is not None else (SLEEPER,)
-        missing = set(kinds) - set(fixed) - set(self.seeded)
-        if missing or set(fixed) & set(self.seeded):
-            raise RailtuneError(f"every spring kind {kinds} must be fixed or seeded exactly once, "
-                             f"got fixed {sorted(fixed)} and seeded {list(self.seeded)}")
-        self._stiffness = [np.asarray(fixed[k], dtype=complex) if k in fixed else None
-                           for k in kinds]
-        self._waves = track.rail.free_waves(frequency)
-        cell = track.cell
-        if track.infinite:
-            cell = (*cell[:3], infinite_squarings(track, frequency))
-        self._cell = cell
-        self._last: tuple | None = None
-        self.engine_runs = 0
-
-    def evaluate(self, stiffness: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """Return alpha and its derivative with respect to each seeded stiffness.
-
-        Parameters
-        ----------
-        stiffness : sequence of complex ndarray, shape (n_frequency,)
-            The stiffness of each seeded kind, N/m, in :attr:`seeded` order.
-
-        Returns
-        -------
-        alpha : ndarray of complex, shape (n_frequency, n_response)
-            Receptance, m/N.
-        derivative : ndarray of complex, shape (n_seeded, n_frequency, n_response)
-            ``d alpha / d k`` of each seeded kind, m/N per N/m.
-
-        Notes
-        -----
-        The last input and its result are kept: the same stiffnesses again
-        (IPOPT asks the objective, the constraints and their derivatives at one
-        point) cost no engine run.
-        """
-        stiffness = [np.asarray(k, dtype=complex).reshape(-1) for k in stiffness]
-        last = self._last
-        if last is not None and all(np.array_equal(a, b)
-                                    for a, b in zip(last[0], stiffness, strict=True)):
-            return last[1], last[2]
-        springs = list(self._stiffness)
-        for seed, (kind, k) in enumerate(zip(self.seeded, stiffness, strict=True)):
-            springs[kind] = Jet.seeded(k, seed, len(self.seeded))
-        cols = wave_receptance(self._waves, self._x, self._kind, springs, self.force_x,
-                               self.response_x, self._cell)
-        shape = (self.n_frequency,)
-        alpha = np.stack([np.broadcast_to(_value(c), shape) for c in cols], axis=-1)
-        deriv = np.stack([np.broadcast_to(_deriv(c), (len(self.seeded), *shape)) for c in cols],
-                         axis=-1)
-        self.engine_runs += 1
-        self._last = (stiffness, alpha, deriv)
-        return alpha, deriv
-
-
-def _value(x: Any) -> Any:
-    return x.value if type(x) is Jet else x
-
-
-def _deriv(x: Any) -> Any:
-    return x.deriv if type(x) is Jet else 0.0  # nothing seeded: no derivative
+__all__ = ["ReceptanceCallback", "callback_receptance"]
 
 
 def _complex(rows: Any) -> np.ndarray:

@@ -25,7 +25,7 @@ import numpy as np
 
 from railtune.core.complexmath import SymComplex
 from railtune.core.errors import RailtuneError
-from railtune.engine import scattering
+from railtune.derivatives.sensitivity import infinite_squarings
 from railtune.engine.wave import wave_receptance
 from railtune.model.support import Support
 from railtune.model.track import Track
@@ -33,7 +33,6 @@ from railtune.model.track import Track
 __all__ = [
     "damper_rows",
     "damper_stiffness_function",
-    "infinite_squarings",
     "mapped_receptance",
     "receptance_function",
     "stiffness_rows",
@@ -173,19 +172,6 @@ class _WaveInputs:
             p = waves.propagator(length)
             cols += [p[:, 0].real, p[:, 0].imag, p[:, 1].real, p[:, 1].imag]
         return np.array(cols)
-
-
-def infinite_squarings(track: Track, frequency: np.ndarray) -> int:
-    """Squarings for a fixed-length infinite tail: the bare bay's need plus three.
-
-    The bare track decays least (dampers add damping), so its stack of
-    2**k bays sets k; three more squarings (8x the bays) are the margin.  The
-    numeric engine, which stops on convergence, checks every result.  Used where
-    the number cannot depend on the values (symbolic operands, and the jets of
-    :mod:`railtune.derivatives.callback`, which must not square 2**40 bays).
-    """
-    bare = track.bare().bay_scattering(frequency)
-    return min(scattering.limit_squarings(bare) + 3, 60)
 
 
 def _row_omega(frequency: np.ndarray) -> SymComplex:
