@@ -53,6 +53,24 @@ def _complex(rows: Any) -> np.ndarray:
     return rows[0] + 1j * rows[1]
 
 
+def _stiffness(buffer: Any) -> np.ndarray:
+    """Return the complex stiffness from the nonzero buffer of its (2, n) rows.
+
+    Column-major: Re k and Im k of each line in turn, which is numpy's view of
+    n complex numbers.
+    """
+    return np.frombuffer(buffer, dtype=np.float64).view(np.complex128).copy()
+
+
+def _alpha_nonzeros(alpha: np.ndarray) -> np.ndarray:
+    """Return alpha (n_frequency, n_response) as the column-major nonzeros of its rows.
+
+    The rows are (2 n_response, n_frequency): Re alpha at the points, then Im
+    alpha; column-major, line by line.
+    """
+    return np.concatenate([alpha.real, alpha.imag], axis=1).ravel()
+
+
 def _alpha_rows(alpha: np.ndarray) -> np.ndarray:
     """Return alpha (n_frequency, n_response) as (2 n_response, n_frequency): Re rows, Im rows."""
     return np.concatenate([alpha.real, alpha.imag], axis=1).T
@@ -123,10 +141,16 @@ class ReceptanceCallback(ca.Callback):
         """Dense (2 n_response, n_frequency)."""
         return ca.Sparsity.dense(2 * self.jets.response_x.size, self.jets.n_frequency)
 
-    def eval(self, arg: list) -> list:
-        """Return the alpha rows at the given stiffness rows."""
-        alpha, _ = self.jets.evaluate([_complex(a) for a in arg])
-        return [ca.DM(_alpha_rows(alpha))]
+    def has_eval_buffer(self) -> bool:
+        """Return True: evaluate on CasADi's buffers (no DM conversions)."""
+        return True
+
+    def eval_buffer(self, arg: tuple, res: tuple) -> int:
+        """Write the alpha rows at the given stiffness rows into ``res``."""
+        alpha, _ = self.jets.evaluate([_stiffness(a) for a in arg])
+        if res[0] is not None:  # None: CasADi does not want the output
+            np.frombuffer(res[0], dtype=np.float64)[:] = _alpha_nonzeros(alpha)
+        return 0
 
     def has_jac_sparsity(self, oind: int, iind: int) -> bool:
         """Return True: the pattern is block-diagonal over the lines."""
@@ -187,11 +211,18 @@ class _ReceptanceJacobian(ca.Callback):
         """Return the block-diagonal pattern."""
         return self._parent._sparsity
 
-    def eval(self, arg: list) -> list:
-        """Return each seeded stiffness's Jacobian block."""
+    def has_eval_buffer(self) -> bool:
+        """Return True: evaluate on CasADi's buffers (no DM conversions)."""
+        return True
+
+    def eval_buffer(self, arg: tuple, res: tuple) -> int:
+        """Write each seeded stiffness's Jacobian block (its nonzeros) into ``res``."""
         parent = self._parent
-        _, deriv = parent.jets.evaluate([_complex(a) for a in arg[:parent.n_in()]])
-        return [ca.DM(parent._sparsity, _jacobian_nonzeros(d)) for d in deriv]
+        _, deriv = parent.jets.evaluate([_stiffness(a) for a in arg[:parent.n_in()]])
+        for out, d in zip(res, deriv, strict=True):
+            if out is not None:  # None: CasADi does not want this block
+                np.frombuffer(out, dtype=np.float64)[:] = _jacobian_nonzeros(d)
+        return 0
 
 
 def callback_receptance(track: Track, frequency: np.ndarray, force_x: float,
