@@ -15,36 +15,51 @@ solve(problem)          -> SolveResult (tuned damper, status, metrics, receptanc
 
 Components for use in code: Rail, Support, TwoMassDamper, OneMassDamper,
 ThreeMassDamper, ParallelDamper, Track.
+
+Every name is loaded on first use (PEP 562 module ``__getattr__``), so
+``import railtune`` loads none of numpy, SciPy, CasADi or cvxpy: the command
+line's ``--help`` starts at once, and only a solve pays for the solvers.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-from railtune.analysis.compute import decay_rate, pinned_pinned_frequency, ppr_frequency, receptance
-from railtune.analysis.results import DecayRateResult, ReceptanceResult
-from railtune.core.errors import (
-    ConvergenceWarning,
-    ProblemFileError,
-    RailtuneError,
-    TrackTooShortError,
-)
-from railtune.model.case import Case
-from railtune.model.dampers import (
-    Mounting,
-    OneMassDamper,
-    ParallelDamper,
-    ThreeMassDamper,
-    TwoMassDamper,
-    paper_eq37_natural_frequencies,
-    paper_eq39_stiffnesses,
-)
-from railtune.model.presets import RAIL_PRESETS
-from railtune.model.rail import BeamTheory, Rail
-from railtune.model.support import Support
-from railtune.model.track import Track
-from railtune.problemfile.builder import build_problem, load_problem
-from railtune.tuning.problem import Problem
-from railtune.tuning.solve import SolveResult, solve
-from railtune.tuning.status import Status
+_EXPORTS: dict[str, str] = {
+    "ConvergenceWarning": "railtune.core.errors",
+    "ProblemFileError": "railtune.core.errors",
+    "RailtuneError": "railtune.core.errors",
+    "TrackTooShortError": "railtune.core.errors",
+    "BeamTheory": "railtune.model.rail",
+    "Rail": "railtune.model.rail",
+    "Support": "railtune.model.support",
+    "Mounting": "railtune.model.dampers",
+    "OneMassDamper": "railtune.model.dampers",
+    "ParallelDamper": "railtune.model.dampers",
+    "ThreeMassDamper": "railtune.model.dampers",
+    "TwoMassDamper": "railtune.model.dampers",
+    "paper_eq37_natural_frequencies": "railtune.model.dampers",
+    "paper_eq39_stiffnesses": "railtune.model.dampers",
+    "RAIL_PRESETS": "railtune.model.presets",
+    "Track": "railtune.model.track",
+    "Case": "railtune.model.case",
+    "DecayRateResult": "railtune.analysis.results",
+    "ReceptanceResult": "railtune.analysis.results",
+    "decay_rate": "railtune.analysis.compute",
+    "pinned_pinned_frequency": "railtune.analysis.compute",
+    "ppr_frequency": "railtune.analysis.compute",
+    "receptance": "railtune.analysis.compute",
+    "Problem": "railtune.tuning.problem",
+    "SolveResult": "railtune.tuning.solve",
+    "solve": "railtune.tuning.solve",
+    "Status": "railtune.tuning.status",
+    "build_problem": "railtune.problemfile.builder",
+    "load_problem": "railtune.problemfile.builder",
+}
+"""Public name -> the module that defines it (and is imported when the name is first used)."""
 
 __all__ = [
     "RAIL_PRESETS",
@@ -78,3 +93,52 @@ __all__ = [
     "receptance",
     "solve",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import the module defining the public ``name`` and return (and keep) the name."""
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module 'railtune' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
+    from railtune.analysis.compute import (
+        decay_rate,
+        pinned_pinned_frequency,
+        ppr_frequency,
+        receptance,
+    )
+    from railtune.analysis.results import DecayRateResult, ReceptanceResult
+    from railtune.core.errors import (
+        ConvergenceWarning,
+        ProblemFileError,
+        RailtuneError,
+        TrackTooShortError,
+    )
+    from railtune.model.case import Case
+    from railtune.model.dampers import (
+        Mounting,
+        OneMassDamper,
+        ParallelDamper,
+        ThreeMassDamper,
+        TwoMassDamper,
+        paper_eq37_natural_frequencies,
+        paper_eq39_stiffnesses,
+    )
+    from railtune.model.presets import RAIL_PRESETS
+    from railtune.model.rail import BeamTheory, Rail
+    from railtune.model.support import Support
+    from railtune.model.track import Track
+    from railtune.problemfile.builder import build_problem, load_problem
+    from railtune.tuning.problem import Problem
+    from railtune.tuning.solve import SolveResult, solve
+    from railtune.tuning.status import Status

@@ -18,18 +18,16 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from railtune import __version__
-from railtune.analysis.compute import decay_rate, ppr_frequency, receptance
 from railtune.core.checks import QUANTITIES
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import save_figure_atomic
-from railtune.model.dampers import Damper
-from railtune.problemfile.builder import load_problem
 from railtune.tuning.status import SUCCESS
+
+if TYPE_CHECKING:
+    from railtune.model.dampers import Damper
 
 __all__ = ["main"]
 
@@ -190,7 +188,11 @@ def _batch(args: argparse.Namespace) -> str:
 
 
 def _bloch(args: argparse.Namespace) -> str:
+    import numpy as np
+
     from railtune.analysis.bloch import bloch_waves
+    from railtune.analysis.compute import decay_rate
+    from railtune.problemfile.builder import load_problem
 
     problem = load_problem(args.problem)
     waves = bloch_waves(problem.track, problem.frequency)
@@ -224,6 +226,7 @@ def _damper_line(damper: Damper) -> str:
 
 
 def _solve(args: argparse.Namespace) -> str:
+    from railtune.problemfile.builder import load_problem
     from railtune.tuning.solve import solve
 
     problem = load_problem(args.problem)
@@ -260,6 +263,11 @@ def _solve(args: argparse.Namespace) -> str:
 
 
 def _receptance(args: argparse.Namespace) -> str:
+    import numpy as np
+
+    from railtune.analysis.compute import ppr_frequency, receptance
+    from railtune.problemfile.builder import load_problem
+
     problem = load_problem(args.problem)
     result = receptance(problem, method=args.method)
     track = problem.track
@@ -293,6 +301,11 @@ def _receptance(args: argparse.Namespace) -> str:
 
 
 def _decay_rate(args: argparse.Namespace) -> str:
+    import numpy as np
+
+    from railtune.analysis.compute import decay_rate
+    from railtune.problemfile.builder import load_problem
+
     problem = load_problem(args.problem)
     result = decay_rate(problem)
     bare = None

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy.optimize import brentq
 
 from railtune.analysis.decay import decay_rate as _track_decay_rate
 from railtune.analysis.results import DecayRateResult, ReceptanceResult
@@ -142,6 +141,8 @@ def pinned_pinned_frequency(rail: Rail, spacing: float) -> float:
     pi / spacing (half a wavelength per bay), i.e. a simply supported span of
     the rail beam (Timoshenko or Euler-Bernoulli as the rail is set).
     """
+    from scipy.optimize import brentq  # scipy.optimize costs more to import than the rest
+
     def mismatch(f: float) -> float:
         k = rail.free_waves(np.array([f])).k[0]
         return float(np.max(k.real)) * spacing - np.pi  # the propagating wave's wavenumber

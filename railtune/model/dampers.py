@@ -47,7 +47,6 @@ from types import MappingProxyType
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
-import scipy.linalg
 
 from railtune.core.checks import check_positive, check_quantity
 from railtune.core.complexmath import complex_stiffness
@@ -416,6 +415,8 @@ class Damper(ABC):
         parts of the stiffnesses), so they belong to the mounting in use, unlike
         the paper's eq (37).
         """
+        import scipy.linalg  # SciPy's import cost only where the modes are wanted
+
         eig = scipy.linalg.eigh(*self.matrices(), eigvals_only=True)
         return tuple(float(math.sqrt(max(lam, 0.0)) / (2 * math.pi)) for lam in eig)
 
@@ -436,6 +437,8 @@ class Damper(ABC):
         ``k_d(omega) = -omega^2 sum_r m_r omega_r^2 / (omega_r^2 - omega^2)``.  The
         modal loss factor is the strain-energy weighted mean of the springs'.
         """
+        import scipy.linalg
+
         stiff, mass = self.matrices()
         lam, phi = scipy.linalg.eigh(stiff, mass)
         modal_mass = (phi.T @ mass @ np.ones(mass.shape[0])) ** 2
