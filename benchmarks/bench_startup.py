@@ -73,18 +73,26 @@ def _railtune(tree: Path, args: list[str], threads: str | None = None,
                             stderr=subprocess.PIPE, text=True)
 
 
-def _wait(proc: subprocess.Popen) -> str:
-    """Wait for ``proc``; return its standard error, raising if it failed."""
-    _, err = proc.communicate()
+def _wait(proc: subprocess.Popen) -> tuple[str, float]:
+    """Wait for ``proc``; return its standard error and CPU time (s, with its children).
+
+    Raises if it failed.  The CPU time (user + system, from ``wait4``) counts
+    every thread of the process and the children it waited for.
+    """
+    err = proc.stderr.read()
+    proc.stderr.close()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode not in (0, 1):  # 1: a solve that did not converge still ran
         raise RuntimeError(f"{proc.args}: exit status {proc.returncode}\n{err}")
-    return err
+    return err, usage.ru_utime + usage.ru_stime
 
 
-def _timed(tree: Path, args: list[str], threads: str | None = None) -> float:
+def _timed(tree: Path, args: list[str], threads: str | None = None) -> tuple[float, float]:
+    """Return wall and CPU time (s) of one ``railtune ARGS`` run."""
     start = time.perf_counter()
-    _wait(_railtune(tree, args, threads))
-    return time.perf_counter() - start
+    _, cpu = _wait(_railtune(tree, args, threads))
+    return time.perf_counter() - start, cpu
 
 
 def import_profile(tree: Path, args: list[str]) -> dict:
@@ -97,7 +105,7 @@ def import_profile(tree: Path, args: list[str]) -> dict:
         module's own import time, s) and ``packages``: heavy package -> own
         import time of its modules (s), for the heavy packages loaded.
     """
-    err = _wait(_railtune(tree, args, importtime=True))
+    err, _ = _wait(_railtune(tree, args, importtime=True))
     own: dict[str, float] = {}
     for line in err.splitlines():
         if not line.startswith("import time:") or "self [us]" in line:
@@ -130,7 +138,7 @@ def startup(trees: dict[str, Path], commands: dict[str, list[str]], repeat: int)
     for _ in range(repeat):  # interleaved, so every tree sees the same load
         for command, args in commands.items():
             for label, tree in trees.items():
-                best[label, command] = min(best[label, command], _timed(tree, args))
+                best[label, command] = min(best[label, command], _timed(tree, args)[0])
     return {label: {command: {"seconds": best[label, command],
                               **import_profile(tree, args)}
                     for command, args in commands.items()}
@@ -143,7 +151,14 @@ def _busy(seconds: float) -> subprocess.Popen:
 
 
 def threads(tree: Path, repeat: int) -> dict:
-    """Return best wall times (s) of solves with BLAS threads pinned (1) and not (cores)."""
+    """Return wall and CPU times of solves with BLAS threads pinned (1) and not (cores).
+
+    Returns
+    -------
+    dict
+        case -> setting (``"1"``, ``"cores"``) -> ``{"wall": best wall time (s),
+        "cpu": least CPU time of the railtune processes (s)}``.
+    """
     cores = os.cpu_count() or 1
     solve = COMMANDS["solve"]
     batch_out = Path(tempfile.mkdtemp(prefix="railtune-bench-batch-"))
@@ -157,9 +172,8 @@ def threads(tree: Path, repeat: int) -> dict:
     def pair(n):
         start = time.perf_counter()
         procs = [_railtune(tree, solve, n) for _ in range(2)]
-        for p in procs:
-            _wait(p)
-        return time.perf_counter() - start
+        cpu = sum(_wait(p)[1] for p in procs)
+        return time.perf_counter() - start, cpu
 
     def loaded(n):
         busy = [_busy(120) for _ in range(cores)]
@@ -176,11 +190,13 @@ def threads(tree: Path, repeat: int) -> dict:
     cases = {"solve alone": alone, "two solves at once": pair,
              f"solve beside {cores} busy processes": loaded,
              f"batch of {len(BATCH_PROBLEMS)} problems, 2 workers": batched}
-    best = {(c, s): float("inf") for c in cases for s in settings}
+    best = {(c, s): {"wall": float("inf"), "cpu": float("inf")} for c in cases for s in settings}
     for _ in range(repeat):
         for case, run in cases.items():
             for label, n in settings.items():
-                best[case, label] = min(best[case, label], run(n))
+                wall, cpu = run(n)
+                record = best[case, label]
+                record["wall"], record["cpu"] = min(record["wall"], wall), min(record["cpu"], cpu)
     return {case: {label: best[case, label] for label in settings} for case in cases}
 
 
@@ -216,12 +232,16 @@ def report(results: dict, thread_results: dict | None, repeat: int, load: tuple)
                 f"{packages[p]:.3f}" if p in packages else "" for p in HEAVY) + " |")
     if thread_results is not None:
         lines += ["", "## BLAS threads (`railtune solve problems/tuning/tune-d595-peak.toml`)",
-                  "", "Best wall time (s) with OPENBLAS_NUM_THREADS = OMP_NUM_THREADS = "
+                  "", "Best wall time and least CPU time (s; user + system of the railtune "
+                  "processes and their workers) with OPENBLAS_NUM_THREADS = OMP_NUM_THREADS = "
                   "MKL_NUM_THREADS = 1 and = the number of cores.", "",
-                  "| case | 1 thread | one per core | ratio |", "|---|---:|---:|---:|"]
+                  "| case | wall, 1 thread | wall, one per core | CPU, 1 thread "
+                  "| CPU, one per core | CPU ratio |", "|---|---:|---:|---:|---:|---:|"]
         for case, t in thread_results.items():
-            lines.append(f"| {case} | {t['1']:.2f} | {t['cores']:.2f} | "
-                         f"{t['cores'] / t['1']:.2f} |")
+            one, many = t["1"], t["cores"]
+            lines.append(f"| {case} | {one['wall']:.2f} | {many['wall']:.2f} | "
+                         f"{one['cpu']:.2f} | {many['cpu']:.2f} | "
+                         f"{many['cpu'] / one['cpu']:.2f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -10,6 +10,14 @@ an exception) is recorded with its error; every other run completes.  All files
 are written atomically (temporary file, then rename), by the coordinating
 process only, so an interrupted batch leaves no half-written file, and with
 the permissions the umask gives any new file.
+
+Each worker runs one solve at a time with its BLAS held to one thread.  The
+local pool's workers inherit it from the coordinating process, which
+``railtune batch`` holds to one thread before numpy loads (:mod:`railtune.cli`):
+a forked worker shares the loaded BLAS's set-up, a spawned one the environment
+(a worker initializer would come too late: the libraries read their thread
+counts once, when they load).  A Dask nanny starts its workers with one thread
+(distributed's ``distributed.nanny.pre-spawn-environ`` setting).
 """
 
 from __future__ import annotations

@@ -9,6 +9,16 @@ computed, each atomically, with the permissions the umask gives any new file.
 
 Commands that write a plot select matplotlib's file-only "Agg" backend once, at
 start-up; the library itself never touches the backend.
+
+Each command imports what it needs when it runs: ``--help`` loads no numpy, the
+analysis commands no CasADi or cvxpy, and only ``--plot`` loads matplotlib.
+Before numpy loads, the BLAS libraries (numpy's OpenBLAS, CasADi's OpenBLAS and
+OpenMP) are held to one thread each unless the user set
+:data:`BLAS_THREAD_VARIABLES`: railtune's matrices are small, so further threads
+only spin.  Measured on ``railtune solve`` of the paper's peak problem (2 cores,
+shared): 8 % less CPU time per solve with one thread, the wall time within the
+machine's noise.  ``railtune batch`` workers are forked from this process and
+inherit the setting.
 """
 
 from __future__ import annotations
@@ -29,10 +39,26 @@ from railtune.tuning.status import SUCCESS
 if TYPE_CHECKING:
     from railtune.model.dampers import Damper
 
-__all__ = ["main"]
+__all__ = ["BLAS_THREAD_VARIABLES", "main"]
 
 EXIT_NOT_SOLVED = 1
 EXIT_BAD_INPUT = 2
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""Thread counts of OpenBLAS, OpenMP and MKL, set to 1 by :func:`main` where unset."""
+
+
+def _one_blas_thread() -> None:
+    """Set every unset :data:`BLAS_THREAD_VARIABLES` to 1, if numpy is not loaded yet.
+
+    The libraries read them once, when they load; in a process that has
+    loaded numpy already (``main`` called from Python) the caller's set-up
+    stands and the environment is left alone.
+    """
+    if "numpy" in sys.modules:
+        return
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
 
 
 def _command(sub, name: str, *, summary: str, description: str, out: tuple[str, str],
@@ -357,6 +383,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     0 ok; 1 a solve that did not converge or a batch with failed runs; 2 bad
     input; 130 interrupted.
     """
+    _one_blas_thread()
     args = _parser().parse_args(argv)
     commands = {"receptance": _receptance, "decay-rate": _decay_rate, "solve": _solve,
                 "batch": _batch, "bloch": _bloch}

@@ -16,6 +16,7 @@ import pytest
 
 import railtune
 from benchmarks import bench_startup
+from railtune.cli import BLAS_THREAD_VARIABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"
@@ -30,8 +31,9 @@ print(json.dumps({"status": status, "modules": sorted(sys.modules)}))
 """
 
 
-def _fresh(code: str, *args: str) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+def _fresh(code: str, *args: str, **env_vars: str) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in BLAS_THREAD_VARIABLES}
+    env.update(PYTHONPATH=str(ROOT), MPLBACKEND="Agg", **env_vars)
     return subprocess.run([sys.executable, "-c", code, *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=300)
 
@@ -92,6 +94,44 @@ def test_plot_loads_matplotlib(tmp_path):
     _, modules, _ = _command("receptance", str(PROBLEMS / "paper-d595-damped.toml"),
                              "--plot", str(tmp_path / "r.png"))
     assert "matplotlib" in modules and (tmp_path / "r.png").stat().st_size > 0
+
+
+THREADS_AFTER_MAIN = """
+import json, os, sys
+{before}
+from railtune.cli import main
+main(["decay-rate", sys.argv[1]])
+print(json.dumps({{name: os.environ.get(name) for name in {names!r}}}))
+"""
+
+
+def _threads_after_main(before: str = "", **env_vars: str) -> dict:
+    code = THREADS_AFTER_MAIN.format(before=before, names=BLAS_THREAD_VARIABLES)
+    proc = _fresh(code, str(PROBLEMS / "paper-d595-decay-rate.toml"), **env_vars)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_command_line_holds_blas_to_one_thread():
+    assert _threads_after_main() == dict.fromkeys(BLAS_THREAD_VARIABLES, "1")
+
+
+def test_command_line_keeps_the_users_thread_counts():
+    threads = _threads_after_main(OPENBLAS_NUM_THREADS="2")
+    assert threads == {"OPENBLAS_NUM_THREADS": "2", "OMP_NUM_THREADS": "1",
+                       "MKL_NUM_THREADS": "1"}
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads /proc (Linux)")
+def test_blas_starts_no_thread_pool_under_the_command_line():
+    code = ("import re, sys\nfrom railtune.cli import main\nmain(['decay-rate', sys.argv[1]])\n"
+            "print(re.search(r'Threads:\\s+(\\d+)', open('/proc/self/status').read()).group(1))")
+    proc = _fresh(code, str(PROBLEMS / "paper-d595-decay-rate.toml"))
+    assert proc.stdout.strip().splitlines()[-1] == "1"  # OpenBLAS adds a thread per extra core
+
+
+def test_main_called_after_numpy_leaves_the_environment_alone():
+    assert _threads_after_main(before="import numpy") == dict.fromkeys(BLAS_THREAD_VARIABLES)
 
 
 def test_public_names_resolve_to_their_modules():
