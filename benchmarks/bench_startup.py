@@ -1,7 +1,7 @@
 """Start-up cost of the ``railtune`` command line: wall time and imports per command.
 
 Each command runs in a fresh process, as a user runs it (``python -m railtune
-...`` from the repository root), best of ``--repeat`` wall times.  Its imports
+...``), best of ``--repeat`` wall times.  Its imports
 are profiled once with ``python -X importtime``: the modules loaded, the total
 import time (sum of every module's own time), and the own time summed over each
 heavy package (numpy, scipy, casadi, cvxpy, matplotlib, dask), so a package is
@@ -44,7 +44,7 @@ COMMANDS = {
     "decay-rate": ["decay-rate", "problems/paper-d595-decay-rate.toml"],
     "solve": ["solve", "problems/tuning/tune-d595-peak.toml"],
 }
-"""The commands timed: name -> arguments of ``railtune`` (paths from the repository root)."""
+"""The commands timed: name -> arguments of ``railtune`` (files from the repository root)."""
 
 HEAVY = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "matplotlib", "dask", "distributed")
 """Packages whose import time is reported on its own."""
@@ -66,9 +66,13 @@ def _env(tree: Path, threads: str | None = None) -> dict[str, str]:
 
 def _railtune(tree: Path, args: list[str], threads: str | None = None,
               importtime: bool = False) -> subprocess.Popen:
-    """Start ``python -m railtune ARGS`` on the package in ``tree``."""
+    """Start ``python -m railtune ARGS`` on the package in ``tree``.
+
+    It runs in ``tree``, since ``-m`` puts the working folder first on the path.
+    """
     flags = ["-X", "importtime"] if importtime else []
-    return subprocess.Popen([sys.executable, *flags, "-m", "railtune", *args], cwd=ROOT,
+    args = [str(ROOT / a) if a.endswith(".toml") else a for a in args]
+    return subprocess.Popen([sys.executable, *flags, "-m", "railtune", *args], cwd=tree,
                             env=_env(tree, threads), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
 
@@ -206,7 +210,7 @@ def report(results: dict, thread_results: dict | None, repeat: int, load: tuple)
     lines = ["# Start-up of the railtune command line", "",
              f"Machine: {machine()}. 1-minute load average {load[0]:.2f} at start, "
              f"{load[1]:.2f} at end. Wall times are the best of {repeat} fresh processes "
-             f"(`python -m railtune ...` from the repository root), trees interleaved; imports "
+             f"(`python -m railtune ...`), trees interleaved; imports "
              f"from one `python -X importtime` run each (own time per module, summed).", ""]
     head = "| command | " + " | ".join(f"{t} wall s | {t} imports s | {t} modules"
                                        for t in labels) + " |"

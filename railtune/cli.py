@@ -15,9 +15,9 @@ analysis commands no CasADi or cvxpy, and only ``--plot`` loads matplotlib.
 Before numpy loads, the BLAS libraries (numpy's OpenBLAS, CasADi's OpenBLAS and
 OpenMP) are held to one thread each unless the user set
 :data:`BLAS_THREAD_VARIABLES`: railtune's matrices are small, so further threads
-only spin.  Measured on ``railtune solve`` of the paper's peak problem (2 cores,
-shared): 8 % less CPU time per solve with one thread, the wall time within the
-machine's noise.  ``railtune batch`` workers are forked from this process and
+only spin: on the paper's peak problem one thread took 5-20 % less CPU time
+per solve, alone, two at once or in a batch, and was never measurably slower
+(``python -m benchmarks.bench_startup --threads``).  ``railtune batch`` workers
 inherit the setting.
 """
 

@@ -141,7 +141,7 @@ def pinned_pinned_frequency(rail: Rail, spacing: float) -> float:
     pi / spacing (half a wavelength per bay), i.e. a simply supported span of
     the rail beam (Timoshenko or Euler-Bernoulli as the rail is set).
     """
-    from scipy.optimize import brentq  # scipy.optimize costs more to import than the rest
+    from scipy.optimize import brentq  # here, so that the decay rate does not load SciPy
 
     def mismatch(f: float) -> float:
         k = rail.free_waves(np.array([f])).k[0]

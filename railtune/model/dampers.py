@@ -415,7 +415,7 @@ class Damper(ABC):
         parts of the stiffnesses), so they belong to the mounting in use, unlike
         the paper's eq (37).
         """
-        import scipy.linalg  # SciPy's import cost only where the modes are wanted
+        import scipy.linalg  # here, so that receptance and decay rate do not load SciPy
 
         eig = scipy.linalg.eigh(*self.matrices(), eigvals_only=True)
         return tuple(float(math.sqrt(max(lam, 0.0)) / (2 * math.pi)) for lam in eig)
