@@ -9,6 +9,16 @@ computed, each atomically, with the permissions the umask gives any new file.
 
 Commands that write a plot select matplotlib's file-only "Agg" backend once, at
 start-up; the library itself never touches the backend.
+
+Each command imports what it needs when it runs: ``--help`` loads no numpy, the
+analysis commands no CasADi or cvxpy, and only ``--plot`` loads matplotlib.
+Before numpy loads, the BLAS libraries (numpy's OpenBLAS, CasADi's OpenBLAS and
+OpenMP) are held to one thread each unless the user set
+:data:`BLAS_THREAD_VARIABLES`: railtune's matrices are small, so further threads
+only spin: on the paper's peak problem one thread took 5-20 % less CPU time
+per solve, alone, two at once or in a batch, and was never measurably slower
+(``python -m benchmarks.bench_startup --threads``).  ``railtune batch`` workers
+inherit the setting.
 """
 
 from __future__ import annotations
@@ -18,23 +28,37 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from railtune import __version__
-from railtune.analysis.compute import decay_rate, ppr_frequency, receptance
 from railtune.core.checks import QUANTITIES
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import save_figure_atomic
-from railtune.model.dampers import Damper
-from railtune.problemfile.builder import load_problem
 from railtune.tuning.status import SUCCESS
 
-__all__ = ["main"]
+if TYPE_CHECKING:
+    from railtune.model.dampers import Damper
+
+__all__ = ["BLAS_THREAD_VARIABLES", "main"]
 
 EXIT_NOT_SOLVED = 1
 EXIT_BAD_INPUT = 2
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""Thread counts of OpenBLAS, OpenMP and MKL, set to 1 by :func:`main` where unset."""
+
+
+def _one_blas_thread() -> None:
+    """Set every unset :data:`BLAS_THREAD_VARIABLES` to 1, if numpy is not loaded yet.
+
+    The libraries read them once, when they load; in a process that has
+    loaded numpy already (``main`` called from Python) the caller's set-up
+    stands and the environment is left alone.
+    """
+    if "numpy" in sys.modules:
+        return
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
 
 
 def _command(sub, name: str, *, summary: str, description: str, out: tuple[str, str],
@@ -190,7 +214,11 @@ def _batch(args: argparse.Namespace) -> str:
 
 
 def _bloch(args: argparse.Namespace) -> str:
+    import numpy as np
+
     from railtune.analysis.bloch import bloch_waves
+    from railtune.analysis.compute import decay_rate
+    from railtune.problemfile.builder import load_problem
 
     problem = load_problem(args.problem)
     waves = bloch_waves(problem.track, problem.frequency)
@@ -224,6 +252,7 @@ def _damper_line(damper: Damper) -> str:
 
 
 def _solve(args: argparse.Namespace) -> str:
+    from railtune.problemfile.builder import load_problem
     from railtune.tuning.solve import solve
 
     problem = load_problem(args.problem)
@@ -260,6 +289,11 @@ def _solve(args: argparse.Namespace) -> str:
 
 
 def _receptance(args: argparse.Namespace) -> str:
+    import numpy as np
+
+    from railtune.analysis.compute import ppr_frequency, receptance
+    from railtune.problemfile.builder import load_problem
+
     problem = load_problem(args.problem)
     result = receptance(problem, method=args.method)
     track = problem.track
@@ -293,6 +327,11 @@ def _receptance(args: argparse.Namespace) -> str:
 
 
 def _decay_rate(args: argparse.Namespace) -> str:
+    import numpy as np
+
+    from railtune.analysis.compute import decay_rate
+    from railtune.problemfile.builder import load_problem
+
     problem = load_problem(args.problem)
     result = decay_rate(problem)
     bare = None
@@ -344,6 +383,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     0 ok; 1 a solve that did not converge or a batch with failed runs; 2 bad
     input; 130 interrupted.
     """
+    _one_blas_thread()
     args = _parser().parse_args(argv)
     commands = {"receptance": _receptance, "decay-rate": _decay_rate, "solve": _solve,
                 "batch": _batch, "bloch": _bloch}
