@@ -43,6 +43,8 @@ NLP protocol (both are a :class:`Criterion`).
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
@@ -89,30 +91,47 @@ def band_lines(frequency: np.ndarray, band: tuple[float, float]) -> np.ndarray:
     return np.flatnonzero((frequency >= lo * (1 - 1e-12)) & (frequency <= hi * (1 + 1e-12)))
 
 
+@functools.lru_cache(maxsize=64)
+def _band_edges(lo: float, hi: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Lower and upper edges (Hz) of the one-third-octave bands with nominal centre in [lo, hi]."""
+    bands = third_octave_bands(lo, hi)
+    return tuple(b.lower for b in bands), tuple(b.upper for b in bands)
+
+
 def band_groups(frequency: np.ndarray, band: tuple[float, float]) -> list[np.ndarray]:
-    """Return the line indices of each one-third-octave band (nominal centre in ``band``)."""
-    groups = []
-    for b in third_octave_bands(*band):
-        inside = np.flatnonzero((frequency >= b.lower) & (frequency < b.upper)
-                                & (frequency >= band[0] * (1 - 1e-12))
-                                & (frequency <= band[1] * (1 + 1e-12)))
-        if inside.size:
-            groups.append(inside)
-    return groups
+    """Return the line indices of each one-third-octave band (nominal centre in ``band``).
+
+    A band holds the lines inside ``band`` with ``lower <= f < upper``; bands
+    without lines are left out.  The bands are compared all at once: the
+    relaxation's candidate screen groups the lines hundreds of times.
+    """
+    lower, upper = (np.array(edges) for edges in _band_edges(*band))
+    frequency = np.asarray(frequency)
+    ok = np.flatnonzero((frequency >= band[0] * (1 - 1e-12))
+                        & (frequency <= band[1] * (1 + 1e-12)))
+    f = frequency[ok]
+    which, col = np.nonzero((f >= lower[:, None]) & (f < upper[:, None]))  # band-major
+    ends = np.searchsorted(which, np.arange(lower.size + 1)).tolist()
+    lines = ok[col]
+    return [lines[a:b] for a, b in itertools.pairwise(ends) if b > a]
 
 
 # -- array operations on numpy arrays and CasADi expressions alike -------------------------
 #
 # The objectives' formulas are written with these, so that the numeric value and the
 # NLP's expression are the same code.  Each keeps the exact operations of its back end
-# (numpy's pairwise mean, CasADi's sum1/sum2), so neither changes by a rounding.
+# (numpy's pairwise mean, CasADi's sum1/sum2), so neither changes by a rounding.  numpy
+# operands may also be a batch of samples along a leading axis, (n_samples, lines, points),
+# one value per sample (the relaxation ranks hundreds of candidate dampers at once).
 
 
 def _rows(power: Any, idx: np.ndarray) -> Any:
     """Return the lines ``idx`` of ``power`` (lines x points); all of them: ``power`` itself."""
-    if idx.size == power.shape[0] and np.array_equal(idx, np.arange(idx.size)):
+    if idx.size == power.shape[-2] and np.array_equal(idx, np.arange(idx.size)):
         return power
-    return power[idx.tolist(), :] if is_symbolic(power) else power[idx]
+    if is_symbolic(power):
+        return power[idx.tolist(), :]
+    return power[idx] if power.ndim == 2 else power[..., idx, :]
 
 
 def _mean(x: Any) -> Any:
@@ -121,22 +140,24 @@ def _mean(x: Any) -> Any:
         import casadi as ca
 
         return ca.sum1(ca.sum2(x)) / x.numel()
-    return np.mean(x)
+    return np.mean(x) if x.ndim == 2 else np.mean(x, axis=(-2, -1))
 
 
 def _line_mean(x: Any) -> Any:
-    """Return the mean over the lines (first axis) of ``x``: one value per point."""
+    """Return the mean over the lines of ``x``: one value per point."""
     if is_symbolic(x):
         import casadi as ca
 
         return ca.sum1(x) / x.shape[0]
-    return np.mean(x, axis=0)
+    return np.mean(x, axis=-2)
 
 
 def _average(values: list) -> Any:
-    """Return the mean of a list of scalars (per-band values)."""
+    """Return the mean of a list of scalars (per-band values; numpy: or of batches of them)."""
     if any(is_symbolic(v) for v in values):
         return sum(values) / len(values)
+    if np.ndim(values[0]):
+        return np.mean(values, axis=0)
     return float(np.mean(values))
 
 
@@ -146,7 +167,7 @@ def _largest(x: Any) -> Any:
         import casadi as ca
 
         return ca.mmax(x)
-    return np.max(x)
+    return np.max(x) if x.ndim == 2 else np.max(x, axis=(-2, -1))
 
 
 def _entries(x: Any) -> Any:
@@ -332,16 +353,21 @@ class Objective(Criterion):
     """One objective over a band (a registered kind).
 
     Subclasses set the class attributes ``kind``, ``units`` (and ``maximise``,
-    ``epigraph`` where they hold), implement :meth:`form`, and override the NLP
-    and relaxation hooks where the defaults do not fit.
+    ``epigraph``, ``batch_form`` where they hold), implement :meth:`form`, and
+    override the NLP and relaxation hooks where the defaults do not fit.
 
     Attributes
     ----------
     band : (float, float)
         Frequency band, Hz.
+    batch_form : bool
+        True if :meth:`form` evaluates a batch of numpy samples at once (it is
+        written with this module's array operations only); otherwise
+        :meth:`values` takes the samples one by one.
     """
 
     band: tuple[float, float]
+    batch_form: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         try:
@@ -364,7 +390,9 @@ class Objective(Criterion):
         frequency : ndarray, shape (n_frequency,)
             The lines of ``power``, Hz (the objective picks its own).
         power : ndarray or CasADi expression, shape (n_frequency, n_points)
-            ``|alpha|^2`` at :meth:`response_points`, (m/N)^2.
+            ``|alpha|^2`` at :meth:`response_points`, (m/N)^2; a numpy array may
+            hold a batch of samples, (n_samples, n_frequency, n_points), and the
+            value is then one per sample (:meth:`values`).
         spacing : float
             Sleeper spacing, m.
         """
@@ -396,6 +424,13 @@ class Objective(Criterion):
     def value(self, frequency: np.ndarray, power: np.ndarray, spacing: float) -> float:
         """Return the value from numeric ``power = |alpha|^2``; see :meth:`form`."""
         return float(self.form(frequency, power, spacing))
+
+    def values(self, frequency: np.ndarray, power: np.ndarray, spacing: float) -> np.ndarray:
+        """Return the value of each sample of ``power``, (n_samples, n_frequency, n_points)."""
+        if not self.batch_form:
+            return np.array([self.value(frequency, p, spacing) for p in power])
+        return np.asarray(self.form(frequency, power, spacing), dtype=float).reshape(
+            power.shape[0])
 
     def expression(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
         """Return the value as a CasADi expression of symbolic ``power``; see :meth:`form`."""
@@ -457,6 +492,7 @@ class Peak(Objective):
     kind: ClassVar[str] = "peak"
     units: ClassVar[str] = "m/N"
     epigraph: ClassVar[bool] = True
+    batch_form: ClassVar[bool] = True
 
     def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
         """Return ``sqrt(max |alpha|^2)``, m/N."""
@@ -503,6 +539,7 @@ class BandAverage(Objective):
 
     kind: ClassVar[str] = "band-average"
     units: ClassVar[str] = "m/N"
+    batch_form: ClassVar[bool] = True
 
     def mean_power(self, frequency: np.ndarray, power: Any) -> Any:
         """Return ``mean |alpha|^2`` over the objective's lines and the points, (m/N)^2."""
@@ -544,6 +581,7 @@ class BandLevel(ThirdOctaveObjective):
 
     kind: ClassVar[str] = "band-level"
     units: ClassVar[str] = "dB re 1 m/N"
+    batch_form: ClassVar[bool] = True
 
     def form(self, frequency: np.ndarray, power: Any, spacing: float) -> Any:
         """Return ``mean_b 10 log10(mean |alpha|^2 over band b)``, dB re 1 m/N."""
@@ -560,11 +598,13 @@ class BandLevel(ThirdOctaveObjective):
         n_points = lin.alpha.shape[1]
         groups = self.groups(lin.frequency)
         power = np.abs(lin.alpha / scale) ** 2
-        # the rows of band b scaled by 1 / sqrt(E_b0): the tangent is a sum of squares
+        # the rows of band b scaled by 1 / sqrt(E_b0): the tangent is one sum of squares,
+        # whose bands' factors combine into one (a model the size of one band)
         e0 = np.array([np.mean(power[g]) for g in groups])
-        r = np.vstack([lin.energy_factor(lin.rows_at(g),
-                                         np.full(g.size * n_points, 1.0 / (g.size * n_points * e)))
-                       for g, e in zip(groups, e0, strict=True)])
+        factors = [lin.energy_factor(lin.rows_at(g),
+                                     np.full(g.size * n_points, 1.0 / (g.size * n_points * e)))
+                   for g, e in zip(groups, e0, strict=True)]
+        r = lin.summed_factor(factors)
         level0 = float(np.mean(10 * np.log10(e0 * scale**2)))
         return (level0 - _DB + _DB / len(groups) * cp.sum_squares(r[:, :-1] @ w + r[:, -1])
                 - offset), []
@@ -588,6 +628,7 @@ class DecayRate(ThirdOctaveObjective):
     kind: ClassVar[str] = "decay-rate"
     units: ClassVar[str] = "dB/m"
     maximise: ClassVar[bool] = True
+    batch_form: ClassVar[bool] = True
 
     @property
     def needs_decay_positions(self) -> bool:

@@ -4,10 +4,20 @@ Each scenario contributes its objective's own convex surrogate
 (:meth:`railtune.tuning.objectives.Criterion.surrogate`) of the linearised
 receptance; this module adds the mass budget and the trust region and combines
 the scenarios.
+
+An epigraph objective (the peak: the largest |alpha| over its lines and points)
+is solved on a working set of lines: those within a factor two of the largest
+at the current point, grown by every line whose linearised |alpha| at the
+model's solution exceeds its scenario's largest on the set, until none does.
+The model on fewer lines is a lower bound on the full one, attained at that
+solution, which is therefore optimal for the full model: the same step, with a
+cone for a few dozen lines instead of hundreds.  (A solve costs about in
+proportion to the cones: 120-300 ms for 381 lines, 25-45 ms for 25-45.)
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from types import MappingProxyType
 
 import cvxpy as cp
@@ -15,9 +25,9 @@ import numpy as np
 
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
-from railtune.tuning.status import Status
+from railtune.tuning.status import SUCCESS, Status
 
-__all__ = ["STATUS_MAP", "convex_status", "step_model"]
+__all__ = ["STATUS_MAP", "StepSolution", "convex_status", "solve_step", "step_model"]
 
 STATUS_MAP = MappingProxyType({
     cp.OPTIMAL: Status.OPTIMAL,
@@ -75,3 +85,96 @@ def step_model(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, 
         constraints += [v <= t for v in values]
         objective = t
     return cp.Problem(cp.Minimize(objective), constraints), w
+
+
+WORKING_SET_START = 0.5
+"""Lines whose largest |alpha| is at least this fraction of the scenario's largest start the set."""
+
+WORKING_SET_TOLERANCE = 1e-7
+"""Relative excess over the set's largest |alpha| that makes a line join (Clarabel: ~1e-8)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class StepSolution:
+    """The outcome of one trust-region step's convex solve(s).
+
+    Attributes
+    ----------
+    status : Status
+        Status of the last solve (FAILED if its model was not DCP or the solver raised).
+    message : str
+        cvxpy's status of the last solve, or why there was none.
+    is_dcp : bool
+        True if every model solved was DCP.
+    ran : bool
+        True if the last solve ran to a status (False: its model was not DCP or
+        the solver raised).
+    value : float or None
+        The model's optimal value (``(merit - offset) / merit_unit``), if solved.
+    weights : ndarray or None
+        The model's grid weights, kg, if solved.
+    solves : int
+        Convex solves made (more than one when a working set of lines grew).
+    lines : int
+        Lines in the last model, summed over the scenarios.
+    """
+
+    status: Status
+    message: str
+    is_dcp: bool
+    ran: bool
+    value: float | None
+    weights: np.ndarray | None
+    solves: int
+    lines: int
+
+
+def solve_step(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, radius: float,
+               mass: tuple[float, float], scale: float, offset: float) -> StepSolution:
+    """Build and solve the step's model (:func:`step_model`) with Clarabel.
+
+    An epigraph objective is solved on a growing working set of lines (see the
+    module docstring); any other on all of them.
+    """
+    full = [np.arange(lin.frequency.size) for lin in lins]
+    if spec.objective.epigraph:
+        sets = []
+        for lin in lins:
+            start = lin.line_magnitudes(w_prev)
+            sets.append(np.flatnonzero(start >= WORKING_SET_START * start.max()))
+    else:
+        sets = full
+    solves = 0
+    while True:
+        subset = [lin if s.size == lin.frequency.size else lin.restricted(s)
+                  for lin, s in zip(lins, sets, strict=True)]
+        problem, variable = step_model(spec, subset, w_prev, radius, mass, scale, offset)
+        lines = sum(s.size for s in sets)
+        if not problem.is_dcp():
+            return StepSolution(status=Status.FAILED, message="the convex model is not DCP",
+                                is_dcp=False, ran=False, value=None, weights=None, solves=solves,
+                                lines=lines)
+        try:
+            problem.solve(solver=cp.CLARABEL)
+        except cp.SolverError as exc:
+            return StepSolution(status=Status.FAILED, message=f"solver error: {exc}",
+                                is_dcp=True, ran=False, value=None, weights=None, solves=solves,
+                                lines=lines)
+        solves += 1
+        status = convex_status(problem.status)
+        solved = status in SUCCESS
+        w = np.asarray(variable.value, dtype=float) if solved else None
+        grown = False
+        if solved and spec.objective.epigraph:
+            for i, lin in enumerate(lins):
+                magnitude = lin.line_magnitudes(w)
+                largest = magnitude[sets[i]].max()
+                joining = np.setdiff1d(
+                    np.flatnonzero(magnitude > largest * (1 + WORKING_SET_TOLERANCE)), sets[i])
+                if joining.size:
+                    sets[i], grown = np.union1d(sets[i], joining), True
+        if not grown:
+            return StepSolution(status=status, message=f"cvxpy status {problem.status}",
+                                is_dcp=True, ran=True,
+                                value=float(problem.value) if solved else None, weights=w,
+                                solves=solves, lines=lines)

@@ -16,7 +16,6 @@ from railtune.tuning.relaxation.grid import (
     loss_factor_names,
     mass_names,
 )
-from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
 
 
@@ -281,23 +280,6 @@ def screen_candidates(spec: TuningSpec, grid_hz: np.ndarray, total: float, midpo
         targets = list(itertools.combinations(freqs, n))
     return [d for m in masses for etas in eta_options(spec) for t in targets
             for d in build_dampers(spec, t, m, etas)]
-
-
-def aggregate_merit(spec: TuningSpec, values: list[float]) -> float:
-    """Return the merit from per-scenario values, as :meth:`TuningSpec.merit` does."""
-    if spec.aggregate == "mean":
-        value = float(np.mean(values))
-    else:
-        value = float(min(values) if spec.objective.maximise else max(values))
-    return -value if spec.objective.maximise else value
-
-
-def linear_merit(spec: TuningSpec, lins: list[Linearisation], damper) -> float:
-    """Return the merit of ``damper`` on the linearised receptances (a cheap estimate)."""
-    values = [spec.objective.evaluate(lin.frequency,
-                                      lin.receptance(damper.dynamic_stiffness(lin.frequency)),
-                                      lin.spacing) for lin in lins]
-    return aggregate_merit(spec, values)
 
 
 def candidate_key(spec: TuningSpec, damper) -> tuple[float, ...]:

@@ -78,20 +78,19 @@ import time
 from dataclasses import dataclass
 from functools import partial
 
-import cvxpy as cp
 import numpy as np
 
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
-from railtune.tuning.relaxation.convex import convex_status, step_model
+from railtune.tuning.relaxation.convex import solve_step
+from railtune.tuning.relaxation.evaluate import linear_merits, true_merits
 from railtune.tuning.relaxation.grid import GridDamper, absorber_grid, mass_range
-from railtune.tuning.relaxation.linearise import linearise
+from railtune.tuning.relaxation.linearise import linearise, true_merit
 from railtune.tuning.relaxation.mapping import (
     box_points,
     candidate_key,
     cluster_candidates,
     distinct_feasible,
-    linear_merit,
     project_into_box,
     repair_into_constraints,
     screen_candidates,
@@ -208,6 +207,7 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
     start = time.perf_counter()
     sign = -1.0 if spec.objective.maximise else 1.0
     midpoint = project_into_box(spec, spec.midpoint())
+    mid_merit = spec.merit(midpoint)  # also checks that the track holds the response points
     freqs, masses, etas = midpoint.modes()
     eta = float(np.sum(masses * etas) / np.sum(masses))
     grid_hz = absorber_grid(spec, grid_points, extend)
@@ -215,43 +215,39 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
     w = on_grid(freqs, masses, grid_hz)
     w *= float(np.clip(w.sum(), *mass)) / w.sum()
     current = GridDamper(grid_hz=grid_hz, weights=w, eta=eta)
-    merit = spec.merit(current)
-    alpha = spec.scenario_receptance(spec.scenarios[0], current)[1]
-    scale = float(np.sqrt(np.mean(np.abs(alpha) ** 2)))
+    lins = [linearise(spec, s, current, 1.0) for s in spec.scenarios]
+    scale = float(np.sqrt(np.mean(np.abs(lins[0].alpha) ** 2)))
+    lins = [dataclasses.replace(lin, scale=scale) for lin in lins]
+    merit = true_merit(spec, lins)
     unit = spec.objective.merit_unit(scale)
 
     status, message = Status.FAILED, "no convex model was solved (steps = 0)"
-    statuses, is_dcp, iterations, accepted = [], True, 0, 0
+    statuses, is_dcp, iterations, accepted, solves = [], True, 0, 0, 0
     relaxed = merit
-    lins = [linearise(spec, s, current, scale) for s in spec.scenarios]
     for _ in range(steps):
-        problem, variable = step_model(spec, lins, w, radius, mass, scale, merit)
-        dcp = problem.is_dcp()
-        is_dcp = is_dcp and dcp
-        if not dcp:
-            status, message = Status.FAILED, "the convex model is not DCP"
-            break
-        try:
-            problem.solve(solver=cp.CLARABEL)
-        except cp.SolverError as exc:
-            status, message = Status.FAILED, f"solver error: {exc}"
+        step = solve_step(spec, lins, w, radius, mass, scale, merit)
+        is_dcp = is_dcp and step.is_dcp
+        solves += step.solves
+        status, message = step.status, step.message
+        if not step.ran:  # not DCP, or the solver raised
             break
         iterations += 1
-        status, message = convex_status(problem.status), f"cvxpy status {problem.status}"
         statuses.append(status)
         if status not in SUCCESS:
             break
-        predicted = merit + float(problem.value) * unit
+        predicted = merit + step.value * unit
         relaxed = predicted
-        trial_w = np.maximum(np.asarray(variable.value, dtype=float), 0.0)
+        trial_w = np.maximum(step.weights, 0.0)
         trial_w *= float(np.clip(trial_w.sum(), *mass)) / max(trial_w.sum(), 1e-300)
         trial = dataclasses.replace(current, weights=trial_w)
-        trial_merit = spec.merit(trial)
+        # the trial's linearisation gives its true merit too: accepted, it is the next model's
+        trial_lins = [linearise(spec, s, trial, scale) for s in spec.scenarios]
+        trial_merit = true_merit(spec, trial_lins)
         gain, promised = merit - trial_merit, merit - predicted
         if gain > 0:
             rho = gain / promised if promised > 0 else 1.0
             current, w, merit, accepted = trial, trial_w, trial_merit, accepted + 1
-            lins = [linearise(spec, s, current, scale) for s in spec.scenarios]
+            lins = trial_lins
             radius = min(radius * 2 if rho > 0.75 else radius / 2 if rho < 0.25 else radius,
                          2.0)
         else:
@@ -269,21 +265,24 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
         repair = partial(repair_into_constraints, spec)
         mapped = distinct_feasible(spec, [d for d in map(repair, raw[:4]) if d is not None])
         repaired = len(mapped)
-    screen = distinct_feasible(spec, screen_candidates(spec, grid_hz, total, midpoint))
-    screen.sort(key=lambda d: linear_merit(spec, lins, d))
     known = {candidate_key(spec, d) for d in mapped}
-    screen = [d for d in screen if candidate_key(spec, d) not in known][:screened]
-    scored = sorted([(spec.merit(d), i < len(mapped), d)
-                     for i, d in enumerate(mapped + screen)], key=lambda c: c[0])
-    notes = [f"{accepted} of {iterations} trust-region steps accepted, grid damper "
-             f"{sign * merit:.6g} {spec.objective.units}",
+    screen = [d for d in distinct_feasible(spec, screen_candidates(spec, grid_hz, total, midpoint))
+              if candidate_key(spec, d) not in known]
+    order = np.argsort(linear_merits(spec, lins, screen), kind="stable")
+    screen = [screen[i] for i in order[:screened]]
+    candidates = mapped + screen
+    scored = sorted(zip(true_merits(spec, candidates), (i < len(mapped) for i in
+                                                        range(len(candidates))), candidates,
+                        strict=True), key=lambda c: c[0])
+    notes = [f"{accepted} of {iterations} trust-region steps accepted ({solves} convex solves), "
+             f"grid damper {sign * merit:.6g} {spec.objective.units}",
              f"{len(mapped)} cluster and {len(screen)} screened candidates feasible"
              + (f" ({repaired} cluster candidates repaired into the constraints)"
                 if repaired else "")]
     mid_ok = spec.feasible(midpoint)
-    mid_merit = spec.merit(midpoint)
     if scored:
         best_merit, from_cluster, best = scored[0]
+        best_merit = float(best_merit)
         if mid_ok and mid_merit < best_merit:
             notes.append(f"the midpoint ({sign * mid_merit:.6g}) beats the best candidate "
                          f"({sign * best_merit:.6g}): kept the midpoint")

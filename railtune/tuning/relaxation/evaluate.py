@@ -1,0 +1,114 @@
+"""Merits of many dampers at once: the true model in one engine run, or the linearised one.
+
+The engine works line by line (every frequency line is computed with the same
+array operations, independently of the others), so the receptances of several
+dampers come from *one* run over their lines laid end to end, each copy of the
+lines carrying its own damper's k_d.  At the relaxation's sizes that run costs
+what two or three single runs do (numpy's per-call overhead, not the
+arithmetic, dominates a run of a few hundred lines), and its numbers are those
+of the single runs to the last bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from railtune.core.errors import RailtuneError
+from railtune.tuning.relaxation.linearise import Linearisation
+from railtune.tuning.spec import TuningSpec
+
+
+@dataclass(frozen=True)
+class StackedStiffness:
+    """The k_d of several dampers on one axis of lines laid end to end (the track's damper).
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (n_dampers n_lines,)
+        The lines, Hz, the dampers' copies one after the other.
+    values : ndarray of complex, same shape
+        Each copy's damper stiffness on its lines, N/m.
+    """
+
+    frequency: np.ndarray
+    values: np.ndarray
+
+    def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
+        """Return the stacked k_d (N/m); ``frequency`` must be the stacked lines."""
+        if not np.array_equal(np.asarray(frequency).reshape(-1), self.frequency):
+            raise RailtuneError("a StackedStiffness is tabulated on its own stacked lines only; "
+                                "evaluate it at exactly those frequencies")
+        return self.values
+
+    def stiffness_expression(self, omega: Any, values: dict[str, Any]) -> Any:
+        """Refuse: stacked dampers are a numeric device with no symbolic form."""
+        raise RailtuneError("a StackedStiffness has no symbolic stiffness; use the dampers "
+                            "themselves in the NLP")
+
+
+def stiffness_table(dampers: list, frequency: np.ndarray) -> np.ndarray:
+    """Return each damper's k_d at ``frequency`` (Hz), (n_dampers, n_frequency), complex N/m.
+
+    Dampers of one model and mounting share one call of the model's stiffness
+    expression with a column of values per parameter (plain arithmetic
+    broadcasts), the same numbers as their ``dynamic_stiffness`` one by one.
+    """
+    frequency = np.asarray(frequency, dtype=float)
+    base = dampers[0]
+    if not all(type(d) is type(base) and d.options() == base.options() for d in dampers):
+        return np.array([d.dynamic_stiffness(frequency) for d in dampers])
+    values = [d.values() for d in dampers]
+    columns = {name: np.array([v[name] for v in values])[:, None] for name in values[0]}
+    omega = 2 * np.pi * frequency
+    return np.broadcast_to(base.stiffness_expression(omega[None, :], columns),
+                           (len(dampers), frequency.size))
+
+
+def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
+    """Return :meth:`TuningSpec.merit` of each of ``dampers``, one engine run per scenario.
+
+    The same numbers as calling ``spec.merit`` on each damper in turn.
+    """
+    if not dampers:
+        return np.zeros(0)
+    objective = spec.objective
+    values = []
+    for scenario in spec.scenarios:
+        case = scenario.case
+        f = case.frequency[objective.lines(case.frequency)]
+        stacked = np.tile(f, len(dampers))
+        damper = StackedStiffness(stacked, np.concatenate([d.dynamic_stiffness(f)
+                                                           for d in dampers]))
+        track = dataclasses.replace(case.track, damper=damper)
+        alpha = track.receptance(stacked, case.force_x, objective.response_points(case))
+        alpha = alpha.reshape(len(dampers), f.size, -1)
+        values.append([objective.evaluate(f, a, case.track.spacing) for a in alpha])
+    return np.array([objective.merit(objective.aggregate(list(v), spec.aggregate))
+                     for v in zip(*values, strict=True)])
+
+
+def linear_merits(spec: TuningSpec, lins: list[Linearisation], dampers: list,
+                  chunk: int = 2_000_000) -> np.ndarray:
+    """Return the merit of each of ``dampers`` on the linearised receptances (no engine run).
+
+    The candidates are evaluated as batches of samples
+    (:meth:`~railtune.tuning.objectives.Objective.values`) of at most about
+    ``chunk`` receptance entries each.
+    """
+    objective = spec.objective
+    if not dampers:
+        return np.zeros(0)
+    values = []
+    for lin in lins:
+        stiffness = stiffness_table(dampers, lin.frequency)
+        size = max(1, chunk // lin.alpha.size)
+        values.append(np.concatenate([
+            objective.values(lin.frequency, np.abs(lin.receptance(stiffness[i:i + size])) ** 2,
+                             lin.spacing)
+            for i in range(0, len(dampers), size)]))
+    return np.array([objective.merit(objective.aggregate(list(v), spec.aggregate))
+                     for v in zip(*values, strict=True)])
