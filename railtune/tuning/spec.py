@@ -118,6 +118,8 @@ class Constraints:
         if self.total_mass_max is not None and damper.total_mass > self.total_mass_max * (
                 1 + 1e-6):
             out.append(f"total mass {damper.total_mass:.4g} kg > {self.total_mass_max:g} kg")
+        if self.natural_frequency_low is None and self.natural_frequency_high is None:
+            return out  # no eigenvalue problem to solve (the relaxation checks hundreds)
         freqs = damper.natural_frequencies()
         for which, bounds, value in (("low", self.natural_frequency_low, freqs[0]),
                                      ("high", self.natural_frequency_high, freqs[-1])):

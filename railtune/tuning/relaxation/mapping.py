@@ -97,10 +97,18 @@ def loss_factors(spec: TuningSpec, damper) -> dict[str, float]:
 
 
 def project_into_box(spec: TuningSpec, damper):
-    """Return the spec's damper with the free parameters of ``damper`` clipped."""
+    """Return the spec's damper with the free parameters of ``damper`` clipped.
+
+    ``damper`` itself if that changes nothing (a new damper is checked anew,
+    which for hundreds of candidates costs more than the rest of the mapping).
+    """
     values = damper.values()
-    return spec.damper({v.name: float(np.clip(values[v.name], v.lower, v.upper))
-                        for v in spec.variables})
+    clipped = {v.name: float(np.clip(values[v.name], v.lower, v.upper)) for v in spec.variables}
+    base = spec.scenarios[0].case.track.damper
+    if (type(damper) is type(base) and damper.options() == base.options()
+            and values == {**base.values(), **clipped}):
+        return damper
+    return spec.damper(clipped)
 
 
 def mass_splits(n: int, levels: tuple[float, ...]) -> list[tuple[float, ...]]:
@@ -157,18 +165,26 @@ def eta_options(spec: TuningSpec) -> list[dict[str, float]]:
 
 
 def build_dampers(spec: TuningSpec, targets: tuple[float, ...], masses: dict[str, float],
-                  etas: dict[str, float]) -> list:
+                  etas: dict[str, float], spread: bool = True) -> list:
     """Dampers with blocked-rail natural frequencies ``targets`` (Hz), projected on the box.
 
-    The targets are first moved into the natural-frequency bounds (and spread
-    until the model can have them, :func:`target_sets`); the stiffnesses then
-    follow from the masses by the model's ``from_natural_frequencies`` (every
-    solution).
+    The targets are first moved into the natural-frequency bounds (and, with
+    ``spread``, spread until the model can have them, :func:`target_sets`;
+    without, a set the model cannot have gives no damper); the stiffnesses
+    then follow from the masses by the model's ``from_natural_frequencies``
+    (every solution).
     """
     base = spec.scenarios[0].case.track.damper
     model = type(base)
+    if spread:
+        sets = target_sets(spec, targets, masses, etas)
+    else:
+        c = spec.constraints
+        sets = [(clip_into(float(targets[0]), c.natural_frequency_low),
+                 *(float(t) for t in targets[1:]))]
+        sets = [(*sets[0][:-1], clip_into(sets[0][-1], c.natural_frequency_high))]
     out = []
-    for t in target_sets(spec, targets, masses, etas):
+    for t in sets:
         try:
             dampers = model.from_natural_frequencies(t, masses=masses, loss_factors=etas,
                                                      **base.options())
@@ -266,7 +282,11 @@ def screen_candidates(spec: TuningSpec, grid_hz: np.ndarray, total: float, midpo
                        ) -> list:
     """Dampers with modes on a coarse frequency grid: every n of it, masses and loss factors.
 
-    A damper with one mode takes every grid frequency.
+    A damper with one mode takes every grid frequency.  A set of grid
+    frequencies the model cannot have is skipped, not spread
+    (:func:`build_dampers`): the grid already holds the wider sets a spread
+    would reach, and spreading each (a bisection of inverse eigenvalue
+    solves) made up most of a three-mass relaxation's time.
     """
     base = spec.scenarios[0].case.track.damper
     names = mass_names(base)
@@ -279,7 +299,7 @@ def screen_candidates(spec: TuningSpec, grid_hz: np.ndarray, total: float, midpo
         freqs = np.geomspace(grid_hz[0], grid_hz[-1], screen_count(n, free_mass, len(masses)))
         targets = list(itertools.combinations(freqs, n))
     return [d for m in masses for etas in eta_options(spec) for t in targets
-            for d in build_dampers(spec, t, m, etas)]
+            for d in build_dampers(spec, t, m, etas, spread=False)]
 
 
 def candidate_key(spec: TuningSpec, damper) -> tuple[float, ...]:
