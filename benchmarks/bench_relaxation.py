@@ -149,8 +149,9 @@ def worker(name: str, repeat: int, step: int) -> dict:
     path = Path(name) if name.endswith(".toml") else SUITE / f"{name}.toml"
     spec = railtune.load_problem(path).tuning
     if step > 1:  # every step-th line (quick runs)
-        spec = dataclasses.replace(spec, scenarios=tuple(dataclasses.replace(s, case=dataclasses.replace(
-            s.case, frequency=s.case.frequency[::step])) for s in spec.scenarios))
+        scenarios = tuple(dataclasses.replace(s, case=dataclasses.replace(
+            s.case, frequency=s.case.frequency[::step])) for s in spec.scenarios)
+        spec = dataclasses.replace(spec, scenarios=scenarios)
     relax(spec)  # warm-up: imports, caches
     wall, cpu = [], []
     for _ in range(max(repeat, 1)):
@@ -254,8 +255,8 @@ def report(pairs: list[tuple[dict, dict | None]], args, seconds: float) -> str:
                 f"{sum(a['wall'] for a, _ in pairs):.2f} s."]
     out.append("")
     if against:
-        out += stage_table([b for _, b in pairs], "before") + [""]
-    out += stage_table([a for a, _ in pairs], "after" if against else "this tree") + [""]
+        out += [*stage_table([b for _, b in pairs], "before"), ""]
+    out += [*stage_table([a for a, _ in pairs], "after" if against else "this tree"), ""]
     out += ["### What each relaxation did", ""]
     for after, before in pairs:
         if before is not None:

@@ -204,3 +204,140 @@ def test_convex_model_is_tight_at_the_linearisation_point(kind):
     assert problem.status == "optimal"
     unit = scale if kind in ("peak", "band-average") else 1.0
     assert merit + problem.value * unit == pytest.approx(merit, rel=1e-5)
+
+
+# -- the lean relaxation: each shortcut gives the numbers of the long way ---------------------
+
+
+def test_energy_factor_is_the_weighted_sum_of_squares():
+    """Per-line compression (many points) and row-block QR give the same quadratic form."""
+    rng = np.random.default_rng(0)
+    grid = GridDamper(grid_hz=np.geomspace(80.0, 2500.0, 30), weights=rng.uniform(0, 0.5, 30),
+                      eta=0.3)
+    for kind in ("band-level", "decay-rate"):  # one point; 29 points
+        spec = example(kind=kind)
+        lin = linearise(spec, spec.scenarios[0], grid, 1e-9)
+        rows = lin.rows_at(np.arange(0, lin.frequency.size, 3))
+        weights = rng.uniform(0.1, 1.0, rows.size)
+        r = lin.energy_factor(rows, weights)
+        assert r.shape == (31, 31) and np.allclose(r, np.triu(r))
+        for w in (grid.weights, rng.uniform(0, 1, 30), np.zeros(30)):
+            direct = np.sum(weights * np.abs(lin.b[rows] + lin.a[rows] @ w) ** 2)
+            assert np.sum((r @ np.append(w, 1.0)) ** 2) == pytest.approx(direct, rel=1e-9)
+
+
+def test_triangular_factor_of_a_tall_matrix_in_blocks():
+    from railtune.tuning.relaxation.linearise import triangular_factor
+
+    rows = np.random.default_rng(1).normal(size=(2000, 41))
+    r = triangular_factor(rows)
+    assert r.shape == (41, 41) and np.allclose(r, np.triu(r))
+    np.testing.assert_allclose(r.T @ r, rows.T @ rows, rtol=1e-10, atol=1e-9)
+    short = triangular_factor(rows[:5])  # fewer rows than columns: zero-padded
+    assert short.shape == (41, 41) and not short[5:].any()
+
+
+def test_batched_candidate_evaluation_matches_one_by_one():
+    """One engine run over stacked lines gives spec.merit exactly; the linear ranking too."""
+    from railtune.tuning.relaxation.evaluate import linear_merits, stiffness_table, true_merits
+
+    for edits in ({}, CASES["decay-rate"], CASES["two-scenarios-mean"],
+                  CASES["parallel-free-masses"]):
+        spec = example(**edits)
+        dampers = [spec.damper_from_scaled(np.full(len(spec.variables), z))
+                   for z in (0.2, 0.5, 0.7)]
+        np.testing.assert_array_equal(true_merits(spec, dampers),
+                                      [spec.merit(d) for d in dampers])
+        f = spec.scenarios[0].case.frequency
+        np.testing.assert_array_equal(stiffness_table(dampers, f),
+                                      [d.dynamic_stiffness(f) for d in dampers])
+        grid = GridDamper(grid_hz=np.geomspace(80.0, 2500.0, 30), eta=0.3,
+                          weights=np.where(np.isin(np.arange(30), [8, 20]), 3.0, 0.0))
+        lins = [linearise(spec, s, grid, 1e-9) for s in spec.scenarios]
+        one_by_one = [spec.objective.merit(spec.objective.aggregate(
+            [spec.objective.evaluate(lin.frequency, lin.receptance(d.dynamic_stiffness(
+                lin.frequency)), lin.spacing) for lin in lins], spec.aggregate)) for d in dampers]
+        np.testing.assert_allclose(linear_merits(spec, lins, dampers), one_by_one, rtol=1e-13)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_objective_values_of_a_batch(kind):
+    spec = example(kind=kind)
+    f, alpha = spec.scenario_receptance(spec.scenarios[0], spec.midpoint())
+    power = np.abs(alpha) ** 2 * np.array([1.0, 0.5, 2.0])[:, None, None]
+    power[1, ::7] *= 3.0
+    values = spec.objective.values(f, power, spec.scenarios[0].case.track.spacing)
+    one_by_one = [spec.objective.value(f, p, spec.scenarios[0].case.track.spacing)
+                  for p in power]
+    np.testing.assert_allclose(values, one_by_one, rtol=1e-13)
+
+
+def test_band_groups_are_the_bands_lines():
+    from railtune.analysis.bands import third_octave_bands
+    from railtune.tuning.objectives import band_groups
+
+    rng = np.random.default_rng(2)
+    for f, band in ((np.linspace(100.0, 2000.0, 381), (100.0, 2000.0)),
+                    (np.linspace(440.0, 2240.0, 361), (447.0, 2239.0)),
+                    (rng.uniform(10.0, 3000.0, 500), (80.0, 2500.0)),
+                    (np.array([1000.0]), (900.0, 1100.0))):
+        expected = [g for b in third_octave_bands(*band) if (g := np.flatnonzero(
+            (f >= b.lower) & (f < b.upper) & (f >= band[0] * (1 - 1e-12))
+            & (f <= band[1] * (1 + 1e-12)))).size]
+        groups = band_groups(f, band)
+        assert len(groups) == len(expected)
+        for g, e in zip(groups, expected, strict=True):
+            np.testing.assert_array_equal(g, e)
+
+
+@pytest.mark.parametrize("edits", [{}, {"scenarios": [{"name": "595 mm"}, {
+    "name": "544 mm", "support": {"spacing": 0.544}}]}])
+def test_peak_working_set_step_equals_the_full_model(edits):
+    """The peak's step on a grown working set of lines is the step on every line."""
+    from railtune.tuning.relaxation.convex import solve_step
+
+    spec = example(**edits)
+    grid = GridDamper(grid_hz=np.geomspace(80.0, 2500.0, 30), eta=0.3,
+                      weights=np.where(np.isin(np.arange(30), [3, 12]), 3.582, 0.0))
+    merit = spec.merit(grid)
+    lins = [linearise(spec, s, grid, 1e-9) for s in spec.scenarios]
+    args = (grid.weights, 1.0, (7.164, 7.164), 1e-9, merit)
+    step = solve_step(spec, lins, *args)
+    problem, _ = step_model(spec, lins, *args)
+    problem.solve(solver=cp.CLARABEL)
+    assert step.status is Status.OPTIMAL and step.is_dcp and step.ran
+    assert step.lines < sum(lin.frequency.size for lin in lins)
+    assert step.value == pytest.approx(problem.value, rel=1e-5)
+    # the working set's solution is as good on every line as the full model's
+    full = max(np.max(lin.line_magnitudes(step.weights)) for lin in lins)
+    assert full - merit / 1e-9 == pytest.approx(problem.value, rel=1e-5)
+
+
+def test_working_set_grows_when_the_peak_moves():
+    """Above the track resonance the peak moves out of the starting set: it grows."""
+    from railtune.tuning.objectives import Peak
+    from railtune.tuning.relaxation.convex import solve_step
+
+    spec = dataclasses.replace(example(), objective=Peak(band=(300.0, 2000.0)))
+    grid = GridDamper(grid_hz=np.geomspace(80.0, 2500.0, 30), eta=0.3,
+                      weights=np.where(np.isin(np.arange(30), [10, 25]), 3.582, 0.0))
+    merit = spec.merit(grid)
+    lins = [linearise(spec, s, grid, 1e-9) for s in spec.scenarios]
+    args = (grid.weights, 1.0, (7.164, 7.164), 1e-9, merit)
+    step = solve_step(spec, lins, *args)
+    assert step.status is Status.OPTIMAL
+    assert step.solves == 2 and step.lines < lins[0].frequency.size
+    problem, _ = step_model(spec, lins, *args)
+    problem.solve(solver=cp.CLARABEL)
+    assert step.value == pytest.approx(problem.value, rel=1e-5)
+
+
+def test_relaxation_benchmark_runs():
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parent.parent
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.bench_relaxation", "--quick"],
+                          cwd=root, capture_output=True, text=True, check=True)
+    assert "Stages" in proc.stdout and "canonicalisation" in proc.stdout
+    assert "tune-d595-peak" in proc.stdout
