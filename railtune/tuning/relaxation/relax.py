@@ -31,13 +31,19 @@ damper's dynamic stiffness instead:
    class).  Every surrogate is tight at the linearisation point.
 
    Scenarios combine as the spec says: ``worst`` through an epigraph variable,
-   ``mean`` as the mean.  The model is solved by Clarabel (checked DCP).
+   ``mean`` as the mean.  The model is solved by Clarabel (checked DCP); the
+   peak on a working set of lines grown until it is the full model's solution
+   (:func:`~railtune.tuning.relaxation.convex.solve_step`).  Energy factors are
+   compressed to one row per line before their QR decomposition, and the band
+   level's bands to one factor, so every model stays the size of one band.
 
 3. **Trust region.**  A few steps, each re-linearised at the accepted point,
    with ``||w - w_prev||_1 <= radius * mass``.  A step is accepted only if the
-   *true* merit (:meth:`TuningSpec.merit`, numpy engine) of the grid damper
+   *true* merit (that of :meth:`TuningSpec.merit`) of the grid damper
    ``sum_j w_j kappa_j`` improves; the radius halves on a rejection or a poor
-   prediction and doubles on a good one.  The first linearisation point is the
+   prediction and doubles on a good one.  The trial's merit comes from its
+   linearisation (the dual-number run gives the receptance too), which, the
+   step accepted, is the next model's.  The first linearisation point is the
    midpoint damper's own modal representation, so the relaxation starts where
    the default NLP start is.
 
@@ -51,12 +57,13 @@ damper's dynamic stiffness instead:
    *screened candidates*: every n-set of a coarse log grid of natural
    frequencies (with a few mass splits when masses are free, and free loss
    factors at their midpoint and maximum), ranked by the objective of the
-   *linearised* receptance about the final grid damper (cheap: no engine run),
-   of which the best few are kept.
+   *linearised* receptance about the final grid damper (cheap: no engine run,
+   all candidates as one batch), of which the best few are kept.
 
    Targets are moved into the natural-frequency bounds first, spread until the
-   model can have them (:meth:`~railtune.model.dampers.Damper.realisable_targets`),
-   and turned into stiffnesses by the model's
+   model can have them (:meth:`~railtune.model.dampers.Damper.realisable_targets`;
+   a screened set the model cannot have is skipped instead, its wider
+   neighbours being on the screen already), and turned into stiffnesses by the model's
    :meth:`~railtune.model.dampers.Damper.from_natural_frequencies` (every
    solution); masses are clipped into their bounds and scaled
    into the budget; free parameters are clipped into their bounds (fixed ones
@@ -64,7 +71,9 @@ damper's dynamic stiffness instead:
    then infeasible (a fixed stiffness moved a frequency out of its bounds) are
    repaired: the nearest feasible point in the scaled variables, by a small
    SLSQP problem on the constraints alone.  Every feasible candidate is
-   evaluated on the true model (:meth:`TuningSpec.merit`) and the best is
+   evaluated on the true model (:meth:`TuningSpec.merit`'s numbers, from one
+   engine run over all of them:
+   :func:`~railtune.tuning.relaxation.evaluate.true_merits`) and the best is
    kept, unless the midpoint damper is better.  If no candidate is feasible,
    the best feasible of the midpoint, the given start (repaired if need be)
    and a grid of the design box is returned, and the ``note`` says so.
@@ -128,7 +137,8 @@ class RelaxationResult:
     is_dcp : bool
         True if every convex model was DCP.
     iterations : int
-        Trust-region steps (convex solves).
+        Trust-region steps (one convex solve each, or a few for the peak's
+        working set of lines; the ``note`` counts the solves).
     grid_hz : ndarray, shape (n_grid,)
         Tuning frequencies of the grid absorbers, Hz.
     weights : ndarray, shape (n_grid,)
