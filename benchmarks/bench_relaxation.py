@@ -27,10 +27,12 @@ cones) and the relaxation's outcome (objective, note).
 ``--against DIR`` measures the railtune tree in ``DIR`` (for instance the code
 before a change, ``git archive <commit> | tar -x -C DIR``) the same way,
 problem by problem alternating with this tree, so that both see the same load
-on a shared machine; the report puts them side by side.  ``--threads N`` sets
-``OPENBLAS_NUM_THREADS`` for the measured processes (default: as inherited).
+on a shared machine; the report puts them side by side.  ``--rounds N``
+alternates N times and keeps each tree's fastest process (its profile too).
+``--threads N`` sets ``OPENBLAS_NUM_THREADS`` for the measured processes
+(default: as inherited).
 
-Run:  python -m benchmarks.bench_relaxation [PROBLEM ...] [--quick] [--repeat N]
+Run:  python -m benchmarks.bench_relaxation [PROBLEM ...] [--quick] [--repeat N] [--rounds N]
                                             [--against DIR] [--threads N] [--out-dir DIR]
 """
 
@@ -175,6 +177,78 @@ def worker(name: str, repeat: int, step: int) -> dict:
             "load": os.getloadavg()[0]}
 
 
+def dpp_probe(name: str = "tune-d595-peak", steps: int = 5) -> dict:
+    """Time cvxpy's canonicalisation of the peak's step model: rebuilt per step, or DPP.
+
+    The model of every line (the relaxation's before the working set) at the
+    start point, solved ``steps`` times: built anew each time (what the
+    relaxation does), and built once with ``cp.Parameter`` s for the
+    linearisation's data and the trust-region centre and radius (DPP:
+    canonicalised once, then only the parameters are mapped).
+    """
+    import cvxpy as cp
+    import numpy as np
+
+    import railtune
+    from railtune.tuning.relaxation.convex import step_model
+    from railtune.tuning.relaxation.grid import GridDamper, absorber_grid, mass_range
+    from railtune.tuning.relaxation.linearise import linearise
+    from railtune.tuning.relaxation.mapping import project_into_box
+    from railtune.tuning.relaxation.modal import on_grid
+
+    spec = railtune.load_problem(SUITE / f"{name}.toml").tuning
+    midpoint = project_into_box(spec, spec.midpoint())
+    freqs, masses, _ = midpoint.modes()
+    grid_hz = absorber_grid(spec, 40, 1.25)
+    mass = mass_range(spec)
+    w0 = on_grid(freqs, masses, grid_hz)
+    grid = GridDamper(grid_hz=grid_hz, weights=w0, eta=0.3)
+    merit = spec.merit(grid)
+    lin = linearise(spec, spec.scenarios[0], grid, 1.0)
+    scale = float(np.sqrt(np.mean(np.abs(lin.alpha) ** 2)))
+    lin = linearise(spec, spec.scenarios[0], grid, scale)
+    rebuilt = []
+    for _ in range(steps):
+        clock = time.perf_counter()
+        problem, _ = step_model(spec, [lin], w0, 1.0, mass, scale, merit)
+        problem.solve(solver=cp.CLARABEL)
+        rebuilt.append((time.perf_counter() - clock, problem.compilation_time))
+    rows, n = lin.a.shape
+    w = cp.Variable(n, nonneg=True)
+    t = cp.Variable()
+    a_re, a_im, b_re, b_im = (cp.Parameter(shape) for shape in ((rows, n), (rows, n), rows, rows))
+    centre, radius = cp.Parameter(n, nonneg=True), cp.Parameter(nonneg=True)
+    problem = cp.Problem(cp.Minimize(t - merit / scale), [
+        cp.sum(w) >= mass[0], cp.sum(w) <= mass[1], cp.norm1(w - centre) <= radius * mass[1],
+        cp.norm(cp.vstack([a_re @ w + b_re, a_im @ w + b_im]), 2, axis=0) <= t])
+    dpp = []
+    for _ in range(steps):
+        for parameter, value in ((a_re, lin.a.real), (a_im, lin.a.imag), (b_re, lin.b.real),
+                                 (b_im, lin.b.imag), (centre, w0), (radius, 1.0)):
+            parameter.value = value
+        clock = time.perf_counter()
+        problem.solve(solver=cp.CLARABEL)
+        dpp.append((time.perf_counter() - clock, problem.compilation_time))
+    return {"problem": name, "lines": int(lin.frequency.size), "steps": steps,
+            "is_dpp": bool(problem.is_dcp(dpp=True)), "rebuilt": rebuilt, "dpp": dpp}
+
+
+def dpp_lines(probe: dict) -> list[str]:
+    """Return the report's paragraph on the DPP probe."""
+    rebuilt, dpp = probe["rebuilt"], probe["dpp"]
+    later = [c for _, c in dpp[1:]]
+    return ["### Parametrised (DPP) model against one built per step", "",
+            f"The peak's step model on all {probe['lines']} lines of {probe['problem']} "
+            f"(`is_dcp(dpp=True)`: {probe['is_dpp']}), solved {probe['steps']} times. Built "
+            f"anew per step: canonicalisation {_ms(min(c for _, c in rebuilt))}-"
+            f"{_ms(max(c for _, c in rebuilt))} ms a step, {_ms(sum(c for _, c in rebuilt))} "
+            f"ms in all. Built once with parameters: {_ms(dpp[0][1])} ms the first time, "
+            f"{_ms(min(later))}-{_ms(max(later))} ms after, "
+            f"{_ms(sum(c for _, c in dpp))} ms in all. Dense parameter matrices make the first "
+            "DPP canonicalisation dear, and a relaxation takes at most five steps; the "
+            "working set of lines changes the peak model's shape from step to step anyway.", ""]
+
+
 # -- the driver ---------------------------------------------------------------------------------
 
 
@@ -231,8 +305,10 @@ def report(pairs: list[tuple[dict, dict | None]], args, seconds: float) -> str:
            f" Whole run {seconds:.0f} s"
            f"{' (--quick: one problem, every 4th frequency line)' if args.quick else ''}.", "",
            f"Time of `relax(spec)`: best of {args.repeat} calls after a warm-up, in a fresh "
-           "process per problem" + (f"; *before* is the tree in `{args.against}`, measured "
-                                    "alternately with this one (*after*)." if against else "."),
+           f"process per problem, the fastest of {args.rounds} such process"
+           f"{'es' if args.rounds > 1 else ''}"
+           + (f"; *before* is the tree in `{args.against}`, measured alternately with this one "
+              "(*after*)." if against else "."),
            "", "| problem | variables | " + ("before: wall / CPU (ms) | after: wall / CPU (ms) | "
                                              "after / before (CPU) | objective before | "
                                              "objective after |" if against else
@@ -273,13 +349,19 @@ def main(argv: list[str] | None = None) -> list[tuple[dict, dict | None]]:
                         help="one problem (tune-d595-peak), every 4th line, one call")
     parser.add_argument("--repeat", type=int, default=None, help="timed calls (default 3)")
     parser.add_argument("--against", help="another railtune source tree to measure alongside")
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="alternations of the trees; each keeps its fastest (default 1)")
     parser.add_argument("--threads", help="OPENBLAS_NUM_THREADS for the measured processes")
     parser.add_argument("--out-dir", help="default benchmarks/results (--quick: a temp dir)")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--step", type=int, default=1, help=argparse.SUPPRESS)
+    parser.add_argument("--dpp-probe", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
         print(json.dumps(worker(args.worker, args.repeat or 1, args.step)))
+        return []
+    if args.dpp_probe:
+        print(json.dumps(dpp_probe()))
         return []
     from benchmarks.common import output_dir
 
@@ -290,14 +372,26 @@ def main(argv: list[str] | None = None) -> list[tuple[dict, dict | None]]:
     clock = time.perf_counter()
     pairs = []
     for name in names:
-        after = measure(ROOT, name, args.repeat, step, args.threads)
-        before = (measure(Path(args.against).resolve(), name, args.repeat, step, args.threads)
-                  if args.against else None)
+        after = before = None
+        for _ in range(max(args.rounds, 1)):
+            mine = measure(ROOT, name, args.repeat, step, args.threads)
+            after = mine if after is None or mine["wall"] < after["wall"] else after
+            if args.against:
+                theirs = measure(Path(args.against).resolve(), name, args.repeat, step,
+                                 args.threads)
+                before = theirs if before is None or theirs["wall"] < before["wall"] else before
         print(f"{after['problem']}: {_ms(after['wall'])} ms wall, {_ms(after['cpu'])} ms CPU"
               + (f" (against: {_ms(before['wall'])} ms wall, {_ms(before['cpu'])} ms CPU)"
                  if before else ""), flush=True)
         pairs.append((after, before))
     text = report(pairs, args, time.perf_counter() - clock)
+    if not args.quick:
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        if args.threads is not None:
+            env["OPENBLAS_NUM_THREADS"] = args.threads
+        proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--dpp-probe"],
+                              env=env, capture_output=True, text=True, check=True)
+        text += "\n" + "\n".join(dpp_lines(json.loads(proc.stdout.strip().splitlines()[-1])))
     (out_dir / "relaxation.md").write_text(text)
     print(text)
     print(f"wrote {out_dir / 'relaxation.md'}")
