@@ -101,3 +101,21 @@ def test_damper_models_quick_compares_every_model():
     assert all(model in designs for model in ("two-mass", "three-mass", "parallel"))
     for row in rows:
         assert float(row.split("|")[4]) == pytest.approx(7.164, abs=1e-3)  # kg, the paper's
+
+
+def test_scaling_benchmark_quick_compares_nlp_and_de(tmp_path):
+    results = _load("bench_scaling_nlp").main(["--quick", "--out-dir", str(tmp_path)])
+    for points in results.values():
+        for _, _, rows in points:
+            assert set(rows) == {"IPOPT from relaxation", "DE (defaults, seed 0)"}
+            assert min(r["gap"] for r in rows.values()) == 0.0
+    assert "| free variables |" in (tmp_path / "scaling_nlp.md").read_text()
+    assert (tmp_path / "scaling_nlp.png").stat().st_size > 0
+
+
+def test_large_problems_load(problems_dir):
+    import railtune
+
+    for path in sorted((problems_dir / "tuning-large").glob("*.toml")):
+        problem = railtune.load_problem(path)
+        assert len(problem.tuning.variables) >= 6
