@@ -11,8 +11,9 @@ at the current point, grown by every line whose linearised |alpha| at the
 model's solution exceeds its scenario's largest on the set, until none does.
 The model on fewer lines is a lower bound on the full one, attained at that
 solution, which is therefore optimal for the full model: the same step, with a
-cone for a few dozen lines instead of hundreds.  (A solve costs about in
-proportion to the cones: 120-300 ms for 381 lines, 25-45 ms for 25-45.)
+cone for a few dozen lines instead of hundreds (on the paper's peak problem, a
+Clarabel solve took about 50 ms with all 381 lines and 7 ms with the 40 or so
+of the working set).
 """
 
 from __future__ import annotations
