@@ -307,8 +307,8 @@ def report(pairs: list[tuple[dict, dict | None]], args, seconds: float) -> str:
            f"Time of `relax(spec)`: best of {args.repeat} calls after a warm-up, in a fresh "
            f"process per problem, the fastest of {args.rounds} such process"
            f"{'es' if args.rounds > 1 else ''}"
-           + (f"; *before* is the tree in `{args.against}`, measured alternately with this one "
-              "(*after*)." if against else "."),
+           + (f"; *before* is {args.label or f'the tree in `{args.against}`'}, measured "
+              "alternately with this one (*after*)." if against else "."),
            "", "| problem | variables | " + ("before: wall / CPU (ms) | after: wall / CPU (ms) | "
                                              "after / before (CPU) | objective before | "
                                              "objective after |" if against else
@@ -349,6 +349,8 @@ def main(argv: list[str] | None = None) -> list[tuple[dict, dict | None]]:
                         help="one problem (tune-d595-peak), every 4th line, one call")
     parser.add_argument("--repeat", type=int, default=None, help="timed calls (default 3)")
     parser.add_argument("--against", help="another railtune source tree to measure alongside")
+    parser.add_argument("--label", help="how the report names the --against tree "
+                                        "(default: its path)")
     parser.add_argument("--rounds", type=int, default=1,
                         help="alternations of the trees; each keeps its fastest (default 1)")
     parser.add_argument("--threads", help="OPENBLAS_NUM_THREADS for the measured processes")
