@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -195,12 +196,16 @@ def threads(tree: Path, repeat: int) -> dict:
              f"solve beside {cores} busy processes": loaded,
              f"batch of {len(BATCH_PROBLEMS)} problems, 2 workers": batched}
     best = {(c, s): {"wall": float("inf"), "cpu": float("inf")} for c in cases for s in settings}
-    for _ in range(repeat):
-        for case, run in cases.items():
-            for label, n in settings.items():
-                wall, cpu = run(n)
-                record = best[case, label]
-                record["wall"], record["cpu"] = min(record["wall"], wall), min(record["cpu"], cpu)
+    try:
+        for _ in range(repeat):
+            for case, run in cases.items():
+                for label, n in settings.items():
+                    wall, cpu = run(n)
+                    record = best[case, label]
+                    record["wall"] = min(record["wall"], wall)
+                    record["cpu"] = min(record["cpu"], cpu)
+    finally:
+        shutil.rmtree(batch_out, ignore_errors=True)
     return {case: {label: best[case, label] for label in settings} for case in cases}
 
 
