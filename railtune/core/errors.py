@@ -11,7 +11,35 @@ __all__ = ["ConvergenceWarning", "ProblemFileError", "RailtuneError", "TrackTooS
 
 
 class RailtuneError(ValueError):
-    """Invalid input to a railtune model or computation."""
+    """Invalid input to a railtune model or computation.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what to do, without naming a file's syntax.
+    field : str, optional
+        The dotted path of the input that is wrong, relative to a problem
+        (``"support.sleepers"``, ``"noise.speed"``): the problem-file layer turns it into
+        ``file: [support] sleepers = 60: message`` (:func:`railtune.problemfile.errors.located`).
+    value : object, optional
+        The offending value, shown with the field.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None,
+                 value: object = None) -> None:
+        super().__init__(message)
+        self.field = field
+        self.value = value
+
+    def __reduce__(self) -> tuple:  # keep field and value across process pools
+        return (_rebuild, (type(self), str(self), self.field, self.value))
+
+
+def _rebuild(cls: type[RailtuneError], message: str, field: str | None,
+             value: object) -> RailtuneError:
+    error = cls(message)
+    error.field, error.value = field, value
+    return error
 
 
 class ProblemFileError(RailtuneError):

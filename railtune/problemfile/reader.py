@@ -56,7 +56,7 @@ class Reader:
 
     def fail(self, where: str, value: Any, allowed: str) -> ProblemFileError:
         """Return the error for ``where = value``: ``allowed`` says what is allowed."""
-        return ProblemFileError(f"{self.source}: {where} = {_show(value)}: {allowed}")
+        return ProblemFileError(f"{self.source}: {where} = {show_value(value)}: {allowed}")
 
     def missing(self, where: str, give: str) -> ProblemFileError:
         """Return the error for a missing ``where``: ``give`` says what to write."""
@@ -311,7 +311,8 @@ def _in(unit: str) -> str:
     return f" in {unit}" if unit else ""
 
 
-def _show(value: Any) -> str:
+def show_value(value: Any) -> str:
+    """Return a value as an error message shows it: strings quoted, long ones cut."""
     if isinstance(value, str):
         return repr(value)
     if isinstance(value, dict):

@@ -1,0 +1,51 @@
+"""Domain errors told in a problem file's words.
+
+Code below this layer raises :class:`~railtune.core.errors.RailtuneError` with the
+dotted ``field`` path of the input it refuses (``"support.sleepers"``) and the value; it
+never names TOML syntax.  Here that path becomes ``file: [support] sleepers = 60: ...``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+
+from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.problemfile.reader import quote_key, show_value
+
+__all__ = ["in_file", "located", "where"]
+
+
+def where(field: str) -> str:
+    """Return a dotted field path as a problem file writes it: ``[support] sleepers``.
+
+    The last part is the key; what comes before it is the section (``[noise.contact]``);
+    a path without a dot is a top-level key.
+    """
+    section, _, key = field.rpartition(".")
+    return f"[{section}] {quote_key(key)}" if section else quote_key(key)
+
+
+def located(error: RailtuneError, source: str) -> RailtuneError:
+    """Return ``error`` naming ``source`` and its field, or ``error`` itself without a field.
+
+    A :class:`ProblemFileError` already names its file and is returned unchanged.
+    """
+    if error.field is None or isinstance(error, ProblemFileError):
+        return error
+    located_error = ProblemFileError(
+        f"{source}: {where(error.field)} = {show_value(error.value)}: {error}")
+    located_error.field, located_error.value = error.field, error.value
+    return located_error
+
+
+@contextlib.contextmanager
+def in_file(source: str) -> Iterator[None]:
+    """Re-raise a domain error with a field as a :class:`ProblemFileError` naming ``source``."""
+    try:
+        yield
+    except RailtuneError as error:
+        moved = located(error, source)
+        if moved is error:
+            raise
+        raise moved from None
