@@ -28,13 +28,14 @@ from railtune.analysis.results import DecayRateResult
 from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table
 from railtune.core.frozen import freeze_arrays
+from railtune.core.records import Record
 from railtune.model.track import Track
 
 __all__ = ["BlochWaves", "bloch_waves"]
 
 
 @dataclass(frozen=True, eq=False)
-class BlochWaves:
+class BlochWaves(Record):
     """The two Bloch waves decaying in +x, least-decaying first.
 
     Attributes
@@ -57,6 +58,23 @@ class BlochWaves:
 
     def __post_init__(self) -> None:
         freeze_arrays(self, ("frequency", "multiplier", "propagation_constant", "decay_db_per_m"))
+
+    SUMMARY_HZ = (250.0, 500.0, 1000.0, 2000.0)
+    """Frequencies, Hz, at which :meth:`summary` gives the decay of both waves."""
+
+    def summary(self) -> str:
+        """Return the lines ``railtune bloch`` prints: both waves' decay (dB/m) at a few lines.
+
+        One line per frequency of :attr:`SUMMARY_HZ` inside the grid, at the
+        nearest grid line.
+        """
+        lines = []
+        for f in self.SUMMARY_HZ:
+            if self.frequency[0] <= f <= self.frequency[-1]:
+                i = int(np.argmin(np.abs(self.frequency - f)))
+                lines.append(f"{self.frequency[i]:g} Hz: decay {self.decay_db_per_m[i, 0]:.3f} "
+                             f"and {self.decay_db_per_m[i, 1]:.3f} dB/m")
+        return "\n".join(lines)
 
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """Return (and write atomically to ``path`` if given) the table as CSV.

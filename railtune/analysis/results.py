@@ -1,7 +1,9 @@
 """Result objects of the receptance and decay-rate computations.
 
-Each result exports its table (``to_csv``) and plots itself (``plot(ax=None)``
-returns the axes it drew, creating a figure only when none is given).
+Each result follows the results' protocol: ``to_dict``/``from_dict`` (a
+record, :mod:`railtune.core.records`), ``to_csv`` (its table), ``plot(ax=None)``
+(returns the axes it drew, creating a figure only when none is given) and
+``summary()`` (the lines the command line prints of it).
 """
 
 from __future__ import annotations
@@ -17,12 +19,13 @@ from railtune.analysis.plotting import draw_decay_rate, draw_receptance, new_axe
 from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table
 from railtune.core.frozen import freeze_arrays
+from railtune.core.records import Record
 
 __all__ = ["DecayRateResult", "ReceptanceResult"]
 
 
 @dataclass(frozen=True, eq=False)
-class ReceptanceResult:
+class ReceptanceResult(Record):
     """Receptance of a track at a set of response points.
 
     Attributes
@@ -60,6 +63,27 @@ class ReceptanceResult:
     def accelerance(self) -> np.ndarray:
         """Return the accelerance ``-omega^2 alpha``, m/(N s^2)."""
         return -((2 * np.pi * self.frequency[:, None]) ** 2) * self.values
+
+    def summary(self, *, bare: ReceptanceResult | None = None,
+                ppr_hz: float | None = None) -> str:
+        """Return the lines ``railtune receptance`` prints of each response point.
+
+        The largest magnitude (dB re 1 m/N) and its frequency; given the bare
+        track's receptance at the same points and its pinned-pinned resonance,
+        also both magnitudes at the grid line nearest that resonance.
+        """
+        db = self.magnitude_db()
+        db_bare = None if bare is None else bare.magnitude_db()
+        lines = []
+        for j, x in enumerate(self.x):
+            i = int(np.argmax(db[:, j]))
+            text = f"x = {x:.4f} m: max {db[i, j]:.1f} dB re 1 m/N at {self.frequency[i]:g} Hz"
+            if db_bare is not None and ppr_hz is not None:
+                k = int(np.argmin(np.abs(self.frequency - ppr_hz)))
+                text += (f"; at {self.frequency[k]:g} Hz {db[k, j]:.1f} dB with damper, "
+                         f"{db_bare[k, j]:.1f} dB bare")
+            lines.append(text)
+        return "\n".join(lines)
 
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """Return (and write to ``path`` if given) the table as CSV.
@@ -101,7 +125,7 @@ class ReceptanceResult:
 
 
 @dataclass(frozen=True, eq=False)
-class DecayRateResult:
+class DecayRateResult(Record):
     """Track decay rate per one-third-octave band (EN 15461).
 
     Attributes
@@ -136,6 +160,28 @@ class DecayRateResult:
 
     def __post_init__(self) -> None:
         freeze_arrays(self, ("band", "centre", "decay_rate", "iso3095_limit", "lines", "distances"))
+
+    def summary(self, *, bare: DecayRateResult | None = None,
+                columns: Mapping[str, Mapping[float, float]] | None = None) -> str:
+        """Return the table ``railtune decay-rate`` prints: one row per band.
+
+        The decay rate (dB/m) and the EN ISO 3095 limit (blank where none), with
+        the bare track's decay rate when given, and ``columns`` (values by
+        nominal band, dB/m, named ``<name>_db_per_m``) after them.
+        """
+        extra = dict(columns or {})
+        lines = ["band_hz  decay_rate_db_per_m  iso3095_limit" + ("  bare" if bare else "")
+                 + "".join(f"  {name.removesuffix('_db_per_m')}" for name in extra)]
+        for i, band in enumerate(self.band):
+            lim = self.iso3095_limit[i]
+            row = f"{band:7g}  {self.decay_rate[i]:19.3f}  {'' if np.isnan(lim) else lim:>13}"
+            if bare is not None:
+                row += f"  {bare.decay_rate[i]:.3f}"
+            for values in extra.values():
+                row += (f"  {values[float(band)]:13.3f}" if float(band) in values
+                        else f"  {'':>13}")
+            lines.append(row)
+        return "\n".join(lines)
 
     def to_csv(self, path: str | os.PathLike | None = None, *,
                bare: DecayRateResult | None = None,

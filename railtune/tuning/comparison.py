@@ -23,6 +23,7 @@ from railtune.analysis.decay import (
 )
 from railtune.analysis.results import DecayRateResult, ReceptanceResult
 from railtune.core.errors import RailtuneError
+from railtune.core.records import NOT_RECORDED
 from railtune.model.dampers import Damper
 from railtune.tuning.objectives import KINDS, UNITS
 from railtune.tuning.spec import TuningSpec
@@ -42,10 +43,6 @@ __all__ = [
     "compare",
     "metrics",
 ]
-
-# Field metadata read by the solve JSON walker (railtune.tuning.solve._jsonable).
-_JSON = "railtune.json"
-_NOT_IN_JSON = {_JSON: "skip"}
 
 NOISE_CHANGE = "noise-change"
 """The metric of the rolling-noise change the damper buys, ``Delta L_A`` in dB(A)."""
@@ -252,8 +249,9 @@ class Comparison:
     designs: dict[str, DesignRecord]
     bands: BandComparison
     ppr_hz: float
-    receptance: dict[str, ReceptanceResult] = field(metadata=_NOT_IN_JSON)
-    decay: dict[str, DecayRateResult] = field(metadata=_NOT_IN_JSON)
+    receptance: dict[str, ReceptanceResult] = field(default_factory=dict,
+                                                     metadata=NOT_RECORDED)
+    decay: dict[str, DecayRateResult] = field(default_factory=dict, metadata=NOT_RECORDED)
 
 
 def _bands(objective_band: tuple[float, float], frequency: np.ndarray) -> list:

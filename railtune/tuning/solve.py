@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import enum
 import json
 import os
 import time
@@ -18,8 +17,9 @@ from railtune.analysis.plotting import draw_solve_report, draw_tuning, new_repor
 from railtune.analysis.results import ReceptanceResult
 from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
+from railtune.core.records import NOT_RECORDED, OMIT_EMPTY, Codec, Record, from_data
 from railtune.model.case import Case
-from railtune.model.dampers import Damper
+from railtune.model.dampers import Damper, damper_model
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -49,14 +49,6 @@ __all__ = [
     "metrics",
     "solve",
 ]
-
-# Field metadata read by the JSON walker (:func:`_jsonable`): a field marked
-# _NOT_IN_JSON holds arrays or solver objects that the JSON does not carry; one
-# marked _OMIT_EMPTY is left out of the JSON when empty (a single objective has no terms).
-_JSON = "railtune.json"
-_NOT_IN_JSON = {_JSON: "skip"}
-_OMIT_EMPTY = {_JSON: "omit-empty"}
-
 
 @dataclass(frozen=True, kw_only=True)
 class TermRecord:
@@ -93,6 +85,8 @@ class ObjectiveRecord:
         The band, Hz (for a weighted sum the span of its terms' bands).
     aggregate : str
         How the scenarios are combined (``"worst"`` or ``"mean"``).
+    scenarios : int
+        How many scenarios were combined (1 in a record written before it said).
     terms : tuple of TermRecord
         The terms of a weighted sum; empty (and absent from the JSON) otherwise.
     """
@@ -102,7 +96,8 @@ class ObjectiveRecord:
     units: str
     band_hz: tuple[float, float]
     aggregate: str
-    terms: tuple[TermRecord, ...] = field(default=(), metadata=_OMIT_EMPTY)
+    scenarios: int = 1
+    terms: tuple[TermRecord, ...] = field(default=(), metadata=OMIT_EMPTY)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -164,43 +159,28 @@ class SolverRecord:
     working_set_lines: tuple[int, ...] = ()
 
 
-def _jsonable(value: Any) -> Any:
-    """Return ``value`` as JSON-ready data, walking records field by field.
+def _damper_from_dict(data: Mapping[str, Any]) -> Damper:
+    """Return the damper that :meth:`~railtune.model.dampers.Damper.to_dict` wrote as ``data``."""
+    if not isinstance(data, Mapping) or "model" not in data:
+        raise RailtuneError(f"record: a damper needs its model, got {data!r}")
+    cls = damper_model(data["model"])
+    rest = {k: v for k, v in data.items() if k != "model"}
+    options = {k: rest.pop(k) for k in cls.option_choices() if k in rest}
+    return cls.from_values(rest, **options)
 
-    Records (dataclasses) become objects of all their fields except those marked
-    :data:`_NOT_IN_JSON`; a damper is serialised by its own ``to_dict``, so the
-    JSON holds whatever parameters its model has.  Anything else unknown is an
-    error rather than a silently dropped field.
-    """
-    if isinstance(value, Damper):
-        return _jsonable(value.to_dict())
-    if isinstance(value, enum.Enum):
-        return value.value
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        out = {}
-        for f in dataclasses.fields(value):
-            how = f.metadata.get(_JSON)
-            item = getattr(value, f.name)
-            if how == "skip" or (how == "omit-empty" and not item):
-                continue
-            out[f.name] = _jsonable(item)
-        return out
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_jsonable(v) for v in value]
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value)
-    raise TypeError(f"cannot write a {type(value).__name__} to the solve JSON: {value!r}")
+
+DAMPER_CODEC = Codec(Damper, write=lambda damper: damper.to_dict(), read=_damper_from_dict)
+"""A damper in a record: its ``to_dict`` (model, options, parameters), whatever its model."""
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class SolveResult:
+class SolveResult(Record):
     """Result of :func:`solve`; never mutated, never the problem's own objects.
+
+    Its record (:meth:`to_dict`, the JSON of ``railtune solve --out``) holds
+    every field but the receptances and the relaxation; a result read back
+    (:meth:`from_dict`) has None there, so it prints and compares but does
+    not plot.
 
     Attributes
     ----------
@@ -234,9 +214,10 @@ class SolveResult:
         per one-third-octave band over the objective band the insertion gain and
         the decay rate against the EN ISO 3095 limit (None only in a result
         built by hand).
-    bare, before, after : ReceptanceResult
+    bare, before, after : ReceptanceResult or None
         Receptance of the first scenario at its response points on its full
-        grid: bare track, start design, tuned design (not in the JSON).
+        grid: bare track, start design, tuned design (not in the JSON; None in
+        a result read from it).
     relaxation : object or None
         The convex relaxation's own result, when it was used (not in the JSON).
     """
@@ -251,10 +232,12 @@ class SolveResult:
     solver: SolverRecord
     at_bound: dict[str, str] = field(default_factory=dict)
     comparison: Comparison | None = None
-    bare: ReceptanceResult = field(metadata=_NOT_IN_JSON)
-    before: ReceptanceResult = field(metadata=_NOT_IN_JSON)
-    after: ReceptanceResult = field(metadata=_NOT_IN_JSON)
-    relaxation: RelaxationResult | None = field(default=None, metadata=_NOT_IN_JSON)
+    bare: ReceptanceResult | None = field(default=None, metadata=NOT_RECORDED)
+    before: ReceptanceResult | None = field(default=None, metadata=NOT_RECORDED)
+    after: ReceptanceResult | None = field(default=None, metadata=NOT_RECORDED)
+    relaxation: RelaxationResult | None = field(default=None, metadata=NOT_RECORDED)
+
+    record_codecs = (DAMPER_CODEC,)
 
     @property
     def converged(self) -> bool:
@@ -274,9 +257,38 @@ class SolveResult:
         ``metrics``, ``solver``, ``at_bound`` and ``comparison``, all in SI
         units; see the README for the schema.
         """
-        data = _jsonable(self)
+        data = super().to_dict()
         return {"problem": data.pop("problem"), "status": data.pop("status"),
                 "converged": self.converged, **data}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> SolveResult:
+        """Return the result that :meth:`to_dict` wrote, without its receptances.
+
+        ``converged`` follows from the status and is not read.
+
+        Raises
+        ------
+        RailtuneError
+            For data that is not a solve record, naming the field.
+        """
+        record = {k: v for k, v in data.items() if k != "converged"}
+        result: SolveResult = from_data(cls, record, cls.record_codecs)
+        return result
+
+    def summary(self) -> str:
+        """Return the text ``railtune solve`` prints (:func:`railtune.tuning.summary.solve_summary`)."""
+        from railtune.tuning.summary import solve_summary
+
+        return "\n".join(solve_summary(self, self.objective.scenarios))
+
+    def _receptances(self) -> tuple[ReceptanceResult, ReceptanceResult, ReceptanceResult]:
+        """Return the receptances bare, before and after, or say that a record has none."""
+        if self.bare is None or self.before is None or self.after is None:
+            raise RailtuneError(f"{self.problem}: this solve result was read from its record, "
+                                f"which holds no receptances; solve the problem again to plot "
+                                f"or tabulate them")
+        return self.bare, self.before, self.after
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:
         """Return (and write atomically to ``path``) the result as JSON."""
@@ -293,9 +305,11 @@ class SolveResult:
         and the tuned design, one row per frequency and response point of the
         first scenario.
         """
-        levels = [r.magnitude_db() for r in (self.bare, self.before, self.after)]
+        receptances = self._receptances()
+        levels = [r.magnitude_db() for r in receptances]
+        after = receptances[2]
         rows = ([f"{f:.10g}", f"{x:.10g}", *(f"{db[i, j]:.6f}" for db in levels)]
-                for i, f in enumerate(self.after.frequency) for j, x in enumerate(self.after.x))
+                for i, f in enumerate(after.frequency) for j, x in enumerate(after.x))
         return csv_table(["frequency_hz", "x_m", "bare_db", "start_db", "tuned_db"], rows, path)
 
     def plot(self, ax: Any = None, *, band: tuple[float, float] | None = None,
@@ -324,6 +338,7 @@ class SolveResult:
         matplotlib.axes.Axes or ndarray of three Axes
             The axes drawn.
         """
+        self._receptances()
         band = self.objective.band_hz if band is None else band
         if ax is None:
             ax = new_report_axes(3)
@@ -339,7 +354,8 @@ def _objective_record(spec: TuningSpec, value: float) -> ObjectiveRecord:
         terms = tuple(TermRecord(weight=w, kind=t.kind, band_hz=t.band)
                       for w, t in objective.terms)
     return ObjectiveRecord(kind=objective.kind, value=value, units=objective.units,
-                           band_hz=objective.band, aggregate=spec.aggregate, terms=terms)
+                           band_hz=objective.band, aggregate=spec.aggregate,
+                           scenarios=len(spec.scenarios), terms=terms)
 
 
 def _receptance(case: Case, damper: Damper | None, label: str) -> ReceptanceResult:

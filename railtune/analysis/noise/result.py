@@ -12,6 +12,7 @@ from railtune.analysis.noise.weighting import a_weighted_total
 from railtune.analysis.plotting import draw_noise, draw_noise_sources, new_axes
 from railtune.core.files import csv_table
 from railtune.core.frozen import freeze_arrays
+from railtune.core.records import Record
 
 __all__ = ["CSV_COLUMNS", "NoiseResult", "total_change"]
 
@@ -34,7 +35,7 @@ def total_change(rail_change: Any, rail_share: float) -> Any:
 
 
 @dataclass(frozen=True, eq=False)
-class NoiseResult:
+class NoiseResult(Record):
     """The rail's rolling noise per speed and one-third-octave band.
 
     The track as given (with its damper, if any) and, with a damper, the same
@@ -183,6 +184,56 @@ class NoiseResult:
         if self.delta_a is None or self.rail_share is None:
             return None
         return total_change(self.delta_a, self.rail_share)
+
+    def summary(self) -> str:
+        """Return the lines ``railtune noise`` prints after its heading.
+
+        The rail alone: one line per speed, its ``L_WA`` bare, with the damper,
+        the change and (with :attr:`rail_share`) the change of the total rolling
+        noise.  More sources: a table per speed of each source's and the total's
+        ``L_WA``, bare, with the damper, the change and its share of the total.
+        """
+        lines = self._rail_lines() if self.sources == ("rail",) else self._source_lines()
+        return "\n".join(lines)
+
+    def _rail_lines(self) -> list[str]:
+        lines = []
+        bare, delta = self.level_a_bare, self.delta_a  # both None without a damper
+        for s, speed in enumerate(self.speeds):
+            if bare is None or delta is None:
+                lines.append(f"{speed:g} km/h: L_WA {self.level_a[s]:.1f} dB(A)")
+                continue
+            text = (f"{speed:g} km/h: L_WA bare {bare[s]:.1f} dB(A), with damper "
+                    f"{self.level_a[s]:.1f} dB(A), change {delta[s]:+.2f} dB(A)")
+            change = self.total_change
+            if change is not None:
+                text += (f"; total rolling noise (rail share {self.rail_share:g}) "
+                         f"{change[s]:+.2f} dB(A)")
+            lines.append(text)
+        return lines
+
+    def _source_lines(self) -> list[str]:
+        damped = self.level_a_bare is not None
+        names = [*self.sources, "total"]
+        width = max(len(n) for n in names) + 2
+        header = (f"{'source':<{width}}{'bare':>12}{'with damper':>14}{'change':>10}"
+                  f"{'share':>8}" if damped else f"{'source':<{width}}{'L_WA':>12}{'share':>8}")
+        lines = []
+        for s, speed in enumerate(self.speeds):
+            lines += [f"{speed:g} km/h (L_WA in dB(A) re 1 pW; share of the A-weighted total "
+                      f"with the track as given):", header]
+            for name in names:
+                level = (self.level_a_total() if name == "total"
+                         else self.source_level_a(name))[s]
+                share = 1.0 if name == "total" else float(self.share_a(name)[s])
+                if not damped:
+                    lines.append(f"{name:<{width}}{level:>12.1f}{share:>8.0%}")
+                    continue
+                bare = (self.level_a_total(bare=True) if name == "total"
+                        else self.source_level_a(name, bare=True))[s]
+                lines.append(f"{name:<{width}}{bare:>12.1f}{level:>14.1f}"
+                             f"{level - bare:>+10.2f}{share:>8.0%}")
+        return lines
 
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """Return (and write to ``path`` if given) the table as CSV.
