@@ -18,7 +18,7 @@ finished ones kept); the rerun resumes.
 
 Each worker runs one solve at a time with its BLAS held to one thread.  The
 local pool's workers inherit it from the coordinating process, which
-``railtune batch`` holds to one thread before numpy loads (:mod:`railtune.cli`):
+``railtune batch`` holds to one thread before numpy loads (:mod:`railtune.cli.main`):
 a forked worker shares the loaded BLAS's set-up, a spawned one the environment
 (a worker initializer would come too late: the libraries read their thread
 counts once, when they load).  A Dask nanny starts its workers with one thread
@@ -39,13 +39,14 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Generator, Iterable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_bytes_atomic, write_text_atomic
+from railtune.core.records import OMIT_EMPTY, Record
 from railtune.tuning.objectives import KINDS
 from railtune.tuning.objectives import objective as make_objective
 from railtune.tuning.status import SUCCEEDED
@@ -53,8 +54,8 @@ from railtune.tuning.status import SUCCEEDED
 if TYPE_CHECKING:  # each worker imports the solve when it runs
     from railtune.tuning.solve import SolveResult
 
-__all__ = ["SUMMARY_COLUMNS", "BatchInterrupted", "BatchReport", "Run", "plan_runs", "run_batch",
-           "run_one"]
+__all__ = ["SUMMARY_COLUMNS", "BatchInterrupted", "BatchReport", "BatchRecord", "NoiseCover",
+           "Run", "RunRecord", "plan_runs", "read_record", "run_batch", "run_one", "summary_row"]
 
 
 SUMMARY_COLUMNS = (
@@ -116,6 +117,135 @@ class Run:
     key: str
 
 
+@dataclass(frozen=True, kw_only=True)
+class NoiseCover(Record):
+    """What a run's noise metrics cover (the solve record does not say).
+
+    Attributes
+    ----------
+    band_hz : tuple of float
+        The lowest and highest one-third-octave band centre, Hz.
+    speeds_kmh : tuple of float
+        The train speeds, km/h.
+    sources : tuple of str
+        The sources summed (``rail``, ``sleeper``, ``wheel``).
+    """
+
+    band_hz: tuple[float, ...]
+    speeds_kmh: tuple[float, ...]
+    sources: tuple[str, ...]
+
+
+@dataclass(frozen=True, kw_only=True)
+class BatchRecord(Record):
+    """The batch's part of a run record: which file, which run, what it drew.
+
+    Attributes
+    ----------
+    file : str
+        The problem file.
+    sha256 : str
+        Its SHA-256 when the run started ("" if it could not be read): a rerun
+        skips the run only for an unchanged file.
+    objective_override : str or None
+        The objective kind replacing the file's, or None.
+    key : str
+        The run's name (its result file is ``<key>.json``).
+    noise : NoiseCover or None
+        What the noise metrics cover; None for a problem without noise.
+    figure : str or None
+        The figure's file name in the folder, or None when none was drawn.
+    figure_error : str
+        Why the figure failed to draw ("" and absent from the JSON when it did not).
+    seconds : float
+        Wall time of the run in its worker, s.
+    """
+
+    file: str
+    sha256: str
+    objective_override: str | None
+    key: str
+    noise: NoiseCover | None = None
+    figure: str | None = None
+    figure_error: str = field(default="", metadata=OMIT_EMPTY)
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunRecord:
+    """One run of a batch as its ``<run>.json`` holds it: the solve record, or the error.
+
+    The JSON is the ``railtune solve`` record with ``error`` (None) and ``batch``
+    added; a failed run has ``problem``, ``status`` ``"error"``, ``converged``
+    false, ``error`` and ``batch`` only.
+
+    Attributes
+    ----------
+    problem : str
+        The problem's name (the file's stem when it could not be read).
+    batch : BatchRecord
+    result : SolveResult or None
+        The solve, read without its receptances; None for a failed run.
+    error : str or None
+        Why the run failed.
+    """
+
+    problem: str
+    batch: BatchRecord
+    result: SolveResult | None = None
+    error: str | None = None
+
+    @property
+    def status(self) -> str:
+        """The solve's status, or ``"error"`` for a run that failed."""
+        return "error" if self.result is None else self.result.status.value
+
+    @property
+    def succeeded(self) -> bool:
+        """True for a run that ended optimal or optimal-inaccurate."""
+        return self.status in SUCCEEDED
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the run's JSON record."""
+        if self.result is None:
+            return {"problem": self.problem, "status": "error", "converged": False,
+                    "error": self.error, "batch": self.batch.to_dict()}
+        return {**self.result.to_dict(), "error": self.error, "batch": self.batch.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RunRecord:
+        """Return the run that :meth:`to_dict` wrote as ``data``.
+
+        Raises
+        ------
+        RailtuneError
+            For data that is not a run record, naming the field.
+        """
+        if not isinstance(data, Mapping) or not isinstance(data.get("batch"), Mapping):
+            raise RailtuneError("record: not a batch run record (no 'batch' record)")
+        batch = BatchRecord.from_dict(data["batch"])
+        error = data.get("error")
+        if data.get("status") == "error":
+            return cls(problem=str(data.get("problem", "")), batch=batch, error=error)
+        from railtune.tuning.solve import SolveResult
+
+        result = SolveResult.from_dict({k: v for k, v in data.items()
+                                        if k not in ("error", "batch")})
+        return cls(problem=result.problem, batch=batch, result=result, error=error)
+
+
+def read_record(path: str | os.PathLike) -> RunRecord | None:
+    """Return the run record in the file ``path``, or None if there is none to read.
+
+    A missing file, or one that is not a run record (written by hand, by an
+    older railtune, half-written by another program), counts as no result.
+    """
+    try:
+        return RunRecord.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
+    except (OSError, ValueError, RailtuneError):
+        return None
+
+
 def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | None = None
               ) -> list[Run]:
     """Expand files and folders of ``.toml`` files into runs, one per objective kind.
@@ -165,15 +295,15 @@ FIGURE_DPI = 100
 """Resolution of the ``<run>.png`` figures, dots per inch (the report embeds them)."""
 
 
-def run_one(run: Run) -> dict:
-    """Solve one run and return its JSON record; never raises (errors are recorded).
+def run_one(run: Run) -> RunRecord:
+    """Solve one run and return its record; never raises (errors are recorded).
 
     Runs in worker processes (local pool or Dask); it writes nothing.
     """
     return _solve_run(run, draw=False)[0]
 
 
-def _solve_run(run: Run, *, draw: bool) -> tuple[dict, bytes | None]:
+def _solve_run(run: Run, *, draw: bool) -> tuple[RunRecord, bytes | None]:
     """Return the run's record and, with ``draw``, its figure as PNG (None without a result).
 
     The figure is :meth:`railtune.tuning.solve.SolveResult.plot`, drawn here
@@ -187,15 +317,15 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[dict, bytes | None]:
     from railtune.tuning.solve import solve
 
     start = time.perf_counter()
-    record: dict = {"problem": Path(run.path).stem, "status": "error", "converged": False}
-    noise = result = png = None
+    name = Path(run.path).stem
+    noise = result = png = error = None
     try:
         problem = load_problem(run.path)
-        record["problem"] = problem.name
+        name = problem.name
         spec = problem.tuning.noise if problem.tuning is not None else None
         if spec is not None:  # the solve record does not say what its noise metrics cover
-            noise = {"band_hz": list(spec.band), "speeds_kmh": list(spec.speeds),
-                     "sources": list(spec.summed_sources)}
+            noise = NoiseCover(band_hz=tuple(spec.band), speeds_kmh=tuple(spec.speeds),
+                               sources=tuple(spec.summed_sources))
         objective = None
         if run.objective is not None:
             if problem.tuning is None:
@@ -204,24 +334,22 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[dict, bytes | None]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             result = solve(problem, objective)
-        record = result.to_dict()
-        record["error"] = None
     except RailtuneError as exc:
-        record["error"] = str(exc)
+        error = str(exc)
     except Exception as exc:  # fault isolation: any failure becomes this run's record
-        record["error"] = _describe(exc)
-    batch: dict[str, Any] = {"file": run.path, "sha256": _sha256(run.path),
-                             "objective_override": run.objective, "key": run.key,
-                             "noise": noise, "figure": None}
+        error = _describe(exc)
+    figure, figure_error = None, ""
     if draw and result is not None:
         try:
             png = _draw(result, run.key)
-            batch["figure"] = f"{run.key}.png"
+            figure = f"{run.key}.png"
         except Exception as exc:  # a figure is not worth a run
-            batch["figure_error"] = _describe(exc)
-    batch["seconds"] = time.perf_counter() - start
-    record["batch"] = batch
-    return record, png
+            figure_error = _describe(exc)
+    batch = BatchRecord(file=run.path, sha256=_sha256(run.path),
+                        objective_override=run.objective, key=run.key, noise=noise,
+                        figure=figure, figure_error=figure_error,
+                        seconds=time.perf_counter() - start)
+    return RunRecord(problem=name, batch=batch, result=result, error=error), png
 
 
 def _describe(exc: Exception) -> str:
@@ -249,14 +377,14 @@ def _draw(result: SolveResult, title: str) -> bytes:
 class BatchReport:
     """Outcome of a batch: the records of every planned run, in plan order."""
 
-    records: tuple[dict, ...]
+    records: tuple[RunRecord, ...]
     skipped: int
     out_dir: str
 
     @property
     def failures(self) -> int:
         """Runs that did not end optimal or optimal-inaccurate."""
-        return sum(r.get("status") not in SUCCEEDED for r in self.records)
+        return sum(not r.succeeded for r in self.records)
 
     @property
     def ok(self) -> bool:
@@ -264,15 +392,11 @@ class BatchReport:
         return self.failures == 0
 
 
-def _existing(out_dir: Path, run: Run) -> dict | None:
-    path = out_dir / f"{run.key}.json"
-    try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    batch = record.get("batch", {})
-    if batch.get("sha256") != _sha256(run.path) or batch.get("objective_override") != \
-            run.objective:
+def _existing(out_dir: Path, run: Run) -> RunRecord | None:
+    """Return the run's record in ``out_dir`` if it is for the same file and objective."""
+    record = read_record(out_dir / f"{run.key}.json")
+    if record is None or record.batch.sha256 != _sha256(run.path) or \
+            record.batch.objective_override != run.objective:
         return None
     return record
 
@@ -288,38 +412,44 @@ def _band(band: Sequence[float] | None) -> str:
     return f"{_number(band[0])}-{_number(band[1])}" if band else ""
 
 
-def summary_row(record: dict) -> dict:
+def _repr(value: float | None) -> str:
+    return "" if value is None else repr(value)
+
+
+def summary_row(record: RunRecord) -> dict[str, str]:
     """Return the summary.csv row of a run record."""
-    metrics = record.get("metrics") or {}
-    freqs = record.get("natural_frequencies_hz") or []
-    objective = record.get("objective") or {}
-    solver = record.get("solver") or {}
-    batch = record.get("batch", {})
+    result, batch = record.result, record.batch
+    noise = batch.noise
+    row = dict.fromkeys(SUMMARY_COLUMNS, "")
+    row.update({
+        "run": batch.key,
+        "problem": record.problem,
+        "objective_kind": batch.objective_override or "",
+        "status": record.status,
+        "noise_band_hz": _band(noise.band_hz if noise else None),
+        "noise_speeds_kmh": ";".join(_number(v) for v in noise.speeds_kmh) if noise else "",
+        "noise_sources": ";".join(noise.sources) if noise else "",
+        "file": batch.file,
+        "error": record.error or "",
+    })
+    if result is None:
+        return row
+    objective, metrics = result.objective, result.metrics
+    freqs = result.natural_frequencies_hz
 
-    def metric(kind):
-        value = (metrics.get(kind) or {}).get("value")
-        return "" if value is None else repr(value)
+    def metric(kind: str) -> str:
+        return _repr(metrics[kind].value) if kind in metrics else ""
 
-    noise = batch.get("noise") or {}
-    at_bound = record.get("at_bound") or {}
-
-    return {
-        "run": batch.get("key", ""),
-        "problem": record.get("problem", ""),
-        "objective_kind": objective.get("kind", batch.get("objective_override") or ""),
-        "status": record.get("status", ""),
-        "objective_value": "" if objective.get("value") is None else repr(objective["value"]),
-        "objective_units": objective.get("units", ""),
-        "objective_band_hz": _band(objective.get("band_hz")),
-        "metrics_band_hz": _band((metrics.get("peak") or {}).get("band_hz")
-                                 or objective.get("band_hz")) if metrics else "",
+    row.update({
+        "objective_kind": objective.kind,
+        "objective_value": _repr(objective.value),
+        "objective_units": objective.units,
+        "objective_band_hz": _band(objective.band_hz),
+        "metrics_band_hz": _band(objective.band_hz) if metrics else "",
         "peak_m_per_n": metric("peak"),
         "band_average_m_per_n": metric("band-average"),
         "band_level_db": metric("band-level"),
         "decay_rate_db_per_m": metric("decay-rate"),
-        "noise_band_hz": _band(noise.get("band_hz")),
-        "noise_speeds_kmh": ";".join(_number(v) for v in noise.get("speeds_kmh", ())),
-        "noise_sources": ";".join(noise.get("sources", ())),
         "noise_dba": metric("noise"),
         "noise_change_dba": metric("noise-change"),
         "noise_rail_dba": metric("noise-rail"),
@@ -329,15 +459,14 @@ def summary_row(record: dict) -> dict:
         "natural_frequencies_hz": ";".join(repr(f) for f in freqs),
         "natural_frequency_low_hz": repr(freqs[0]) if freqs else "",
         "natural_frequency_high_hz": repr(freqs[-1]) if len(freqs) > 1 else "",
-        "at_bound": ";".join(f"{name}={side}" for name, side in at_bound.items()),
-        "iterations": solver.get("iterations", ""),
-        "seconds": "" if solver.get("seconds") is None else repr(solver["seconds"]),
-        "file": batch.get("file", ""),
-        "error": record.get("error") or "",
-    }
+        "at_bound": ";".join(f"{name}={side}" for name, side in result.at_bound.items()),
+        "iterations": str(result.solver.iterations),
+        "seconds": repr(result.solver.seconds),
+    })
+    return row
 
 
-def _write_summary(out_dir: Path, records: Sequence[dict]) -> None:
+def _write_summary(out_dir: Path, records: Sequence[RunRecord]) -> None:
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
     writer.writeheader()
@@ -371,19 +500,18 @@ class _Progress:
             self.bar = Bar(total=total, file=self.stream, unit="run", desc="railtune batch",
                            dynamic_ncols=True, postfix={"failed": 0})
 
-    def update(self, record: dict) -> None:
-        """Count a finished run."""
+    def update(self, key: str, status: str) -> None:
+        """Count a finished run: its key and its status."""
         self.done += 1
-        self.failed += record.get("status") not in SUCCEEDED
+        self.failed += status not in SUCCEEDED
         if self.bar is not None:
             self.bar.set_postfix(failed=self.failed, refresh=False)
             self.bar.update(1)
             return
         elapsed = time.perf_counter() - self.start
         left = elapsed / self.done * (self.total - self.done)
-        key = record.get("batch", {}).get("key", record.get("problem"))
         self.stream.write(f"railtune batch: {self.done}/{self.total} {key}: "
-                          f"{record.get('status')} ({elapsed:.1f} s elapsed, "
+                          f"{status} ({elapsed:.1f} s elapsed, "
                           f"~{left:.0f} s left)\n")
         self.stream.flush()
 
@@ -438,8 +566,8 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
         process.join(timeout=1.0)
 
 
-def _run_here(work: Callable[[Run], tuple[dict, bytes | None]], run: Run
-              ) -> tuple[dict, bytes | None]:
+def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
+              ) -> tuple[RunRecord, bytes | None]:
     """Run ``run`` in this process; a Ctrl-C during it ends it and discards its record.
 
     IPOPT, through CasADi, takes a Ctrl-C as "stop this solve": the start it
@@ -483,7 +611,7 @@ def _interrupt_until(finished: threading.Event) -> None:
 
 
 def _execute(runs: Sequence[Run], workers: int | None, scheduler: str | None, draw: bool
-             ) -> Generator[tuple[dict, bytes | None], None, None]:
+             ) -> Generator[tuple[RunRecord, bytes | None], None, None]:
     """Yield run records and figures as they complete, from a local pool or a Dask cluster.
 
     Closing the generator (as a Ctrl-C in the caller does) cancels the runs not
@@ -539,7 +667,7 @@ def run_batch(
     workers: int | None = None,
     scheduler: str | None = None,
     force: bool = False,
-    progress: Callable[[dict], None] | bool = True,
+    progress: Callable[[RunRecord], None] | bool = True,
     figures: bool = True,
 ) -> BatchReport:
     """Run a batch of tuning problems and write their results.
@@ -580,7 +708,7 @@ def run_batch(
     out = Path(out_dir)
     runs = plan_runs(paths, objectives)
     out.mkdir(parents=True, exist_ok=True)
-    records: dict[str, dict] = {}
+    records: dict[str, RunRecord] = {}
     todo = []
     for run in runs:
         existing = None if force else _existing(out, run)
@@ -593,13 +721,14 @@ def run_batch(
     results = _execute(todo, workers, scheduler, figures)
     try:
         for record, png in results:
-            key = record["batch"]["key"]
+            key = record.batch.key
             if png is not None:  # before the JSON, whose presence marks the run done
                 write_bytes_atomic(out / f"{key}.png", png)
-            write_text_atomic(out / f"{key}.json", json.dumps(record, indent=2) + "\n")
+            write_text_atomic(out / f"{key}.json",
+                              json.dumps(record.to_dict(), indent=2) + "\n")
             records[key] = record
             if report is not None:
-                report.update(record)
+                report.update(key, record.status)
             elif callable(progress):
                 progress(record)
     except KeyboardInterrupt:

@@ -17,9 +17,8 @@ mailed or archived as it is.  It holds
   drawn by the batch: the receptances it shows are not in the JSON).
 
 The page is written atomically, with the permissions the umask gives any new
-file.  Layer: beside :mod:`railtune.batch`, whose files it reads (not its code:
-it runs no solve; it loads the damper models, and with them numpy, only to read
-the units of a damper's parameters).
+file.  Layer: above :mod:`railtune.batch`, whose run records it reads
+(:func:`railtune.batch.read_record`, typed; it runs no solve).
 """
 
 from __future__ import annotations
@@ -27,18 +26,22 @@ from __future__ import annotations
 import base64
 import csv
 import html
-import json
 import os
 from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from railtune.batch import read_record
 from railtune.core.display import show_quantity
 from railtune.core.errors import RailtuneError
 from railtune.core.files import write_text_atomic
 from railtune.tuning.status import SUCCEEDED
 
-__all__ = ["REPORT_NAME", "write_report"]
+if TYPE_CHECKING:
+    from railtune.model.dampers import Damper
+
+__all__ = ["REPORT_NAME", "render_report", "report_target", "write_report"]
 
 REPORT_NAME = "report.html"
 """The report's file name in the batch folder when no other output is given."""
@@ -135,14 +138,6 @@ def _read_summary(folder: Path) -> tuple[list[str], list[dict[str, str]]]:
     return columns, rows
 
 
-def _read_record(folder: Path, run: str) -> dict:
-    try:
-        record = json.loads((folder / f"{run}.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}
-    return record if isinstance(record, dict) else {}
-
-
 def _figure(folder: Path, run: str) -> str | None:
     try:
         data = (folder / f"{run}.png").read_bytes()
@@ -201,34 +196,26 @@ def _objectives_table(rows: Sequence[dict[str, str]]) -> str:
             f'<tbody>{"".join(body)}</tbody></table>')
 
 
-def _damper_text(damper: dict) -> str:
+def _damper_text(damper: Damper) -> str:
     """Return the damper's values as the solve summary prints them (MN/m, kg, ...).
 
-    The JSON holds SI values and the model's options (``model``, ``mounting``); the
-    model's :meth:`~railtune.model.dampers.Damper.parameter_quantity` names each
-    parameter's quantity, and :mod:`railtune.core.display` its unit and precision.
-    A number the model does not know as a parameter is shown without a unit.
+    The options (``model``, ``mounting``) as they are; each parameter in the unit
+    and precision of its quantity (:meth:`~railtune.model.dampers.Damper.parameter_quantity`,
+    :mod:`railtune.core.display`).
     """
-    from railtune.model.dampers import DAMPER_MODELS, Damper  # numpy: only for a damper
-
-    model = DAMPER_MODELS.get(str(damper.get("model")), Damper)
     parts = []
-    for name, value in damper.items():
+    for name, value in damper.to_dict().items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             parts.append(f"{name} = {value}")
-            continue
-        try:
-            quantity = model.parameter_quantity(name)
-        except RailtuneError:
-            parts.append(f"{name} = {value:.4g}")
         else:
-            parts.append(f"{name} = {show_quantity(value, quantity)}")
+            parts.append(f"{name} = {show_quantity(value, damper.parameter_quantity(name))}")
     return ", ".join(parts)
 
 
 def _run_section(folder: Path, row: dict[str, str]) -> str:
     run = row["run"]
-    record = _read_record(folder, run)
+    record = read_record(folder / f"{run}.json")
+    result = None if record is None else record.result
     parts = [f'<section class="run" id="run-{_text(run)}"><h3>{_text(run)}</h3>',
              f'<p>status <b>{_text(row.get("status", ""))}</b>']
     if row.get("objective_value"):
@@ -237,9 +224,8 @@ def _run_section(folder: Path, row: dict[str, str]) -> str:
                      f'{_text(_shown(row["objective_value"]))} '
                      f'{_text(row.get("objective_units", ""))}')
     parts.append("</p>")
-    damper = record.get("damper")
-    if isinstance(damper, dict):
-        parts.append(f"<p>damper: {_text(_damper_text(damper))}</p>")
+    if result is not None:
+        parts.append(f"<p>damper: {_text(_damper_text(result.damper))}</p>")
     if row.get("natural_frequencies_hz"):
         freqs = ", ".join(f"{float(f):.1f} Hz" for f in row["natural_frequencies_hz"].split(";"))
         parts.append(f"<p>natural frequencies (blocked rail): {_text(freqs)}</p>")
@@ -260,7 +246,7 @@ def _run_section(folder: Path, row: dict[str, str]) -> str:
     if figure is not None:
         parts.append(f'<img class="figure" data-run="{_text(run)}" alt="{_text(run)}: figure" '
                      f'src="data:image/png;base64,{figure}">')
-    elif record.get("objective"):  # solved, but drawn by no batch (or one before figures)
+    elif result is not None:  # solved, but drawn by no batch (or one before figures)
         parts.append(f'<p class="note">no figure ({_text(run)}.png is missing: rerun the '
                      f"batch with --force to draw it)</p>")
     parts.append("</section>")
@@ -296,6 +282,27 @@ def render_report(folder: str | os.PathLike) -> str:
             + "\n".join(body) + f"<script>{_SCRIPT}</script></body></html>\n")
 
 
+def report_target(folder: str | os.PathLike, out: str | os.PathLike | None = None) -> Path:
+    """Return the report file for the batch folder ``folder``, refusing one that cannot be.
+
+    Raises
+    ------
+    RailtuneError
+        If ``folder`` is not a batch folder, or ``out`` (default
+        ``folder/report.html``) is a folder or lies in a folder that does not
+        exist or is not writable.
+    """
+    target = Path(out) if out is not None else Path(folder) / REPORT_NAME
+    parent = target.parent
+    _read_summary(Path(folder))  # not a batch folder: say that first
+    if target.is_dir():
+        raise RailtuneError(f"{target}: is a folder; give --out the HTML file to write")
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise RailtuneError(f"{target}: cannot write the report: folder {parent} does not "
+                            f"exist or is not writable; give --out another path")
+    return target
+
+
 def write_report(folder: str | os.PathLike, out: str | os.PathLike | None = None) -> Path:
     """Write the report page of the batch folder ``folder``; return its path.
 
@@ -310,15 +317,8 @@ def write_report(folder: str | os.PathLike, out: str | os.PathLike | None = None
     ------
     RailtuneError
         If ``folder`` is not a batch folder, or ``out`` cannot be written
-        (checked before the page is built).
+        (checked before the page is built, :func:`report_target`).
     """
-    target = Path(out) if out is not None else Path(folder) / REPORT_NAME
-    parent = target.parent
-    _read_summary(Path(folder))  # not a batch folder: say that first
-    if target.is_dir():
-        raise RailtuneError(f"{target}: is a folder; give --out the HTML file to write")
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise RailtuneError(f"{target}: cannot write the report: folder {parent} does not "
-                            f"exist or is not writable; give --out another path")
+    target = report_target(folder, out)
     write_text_atomic(target, render_report(folder))
     return target

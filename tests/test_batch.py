@@ -75,7 +75,7 @@ def test_objectives_option_and_resume(batch_dir, tmp_path):
     files = [batch_dir / "tune-d595-band-average.toml"]
     first = run_batch(files, out, objectives=["peak", "band-level"], workers=1, progress=False)
     assert first.ok and first.skipped == 0
-    assert [r["objective"]["kind"] for r in first.records] == ["peak", "band-level"]
+    assert [r.result.objective.kind for r in first.records] == ["peak", "band-level"]
     stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("*.json")}
     seen = []
     again = run_batch(files, out, objectives=["peak", "band-level"], workers=1,
@@ -103,7 +103,7 @@ def test_an_exception_in_one_run_is_isolated(batch_dir, tmp_path, monkeypatch):
     report = run_batch([batch_dir / "tune-d595-band-average.toml",
                         batch_dir / "tune-d595-band-level.toml"], tmp_path / "out",
                        workers=1, progress=False)
-    status = {r["problem"]: (r["status"], r["error"]) for r in report.records}
+    status = {r.problem: (r.status, r.error) for r in report.records}
     assert status["tune-d595-band-average"] == ("optimal", None)
     assert status["tune-d595-band-level"][0] == "error"
     assert "ZeroDivisionError: simulated solver crash" in status["tune-d595-band-level"][1]
@@ -136,9 +136,11 @@ def test_dask_local_cluster_gives_the_local_results(batch_dir, tmp_path):
         remote = run_batch(files, tmp_path / "dask", scheduler=cluster.scheduler_address,
                            progress=False)
     for a, b in zip(local.records, remote.records, strict=True):
-        assert a["status"] == b["status"]
-        assert a.get("objective") == b.get("objective")
-        assert a.get("damper") == b.get("damper")
+        assert a.status == b.status
+        assert (a.result is None) == (b.result is None)
+        if a.result is not None:
+            assert a.result.objective == b.result.objective
+            assert a.result.damper == b.result.damper
     assert (tmp_path / "local" / "summary.csv").read_text().count("\n") == \
         (tmp_path / "dask" / "summary.csv").read_text().count("\n")
 
@@ -166,8 +168,8 @@ def test_progress_bar_on_a_terminal_and_log_lines_otherwise():
     for stream in (tty, plain):
         bar = _Progress(2, stream)
         assert isinstance(bar.bar, tqdm) == (stream is tty)
-        bar.update({"status": "optimal", "batch": {"key": "a"}})
-        bar.update({"status": "error", "batch": {"key": "b"}})
+        bar.update("a", "optimal")
+        bar.update("b", "error")
         bar.close()
     assert "\r" in tty.getvalue() and "2/2" in tty.getvalue()
     assert "failed=1" in tty.getvalue().split("\r")[-1]  # the last drawing
@@ -192,39 +194,77 @@ def test_batch_files_have_the_permissions_of_any_new_file(batch_dir, tmp_path):
         write_bytes_atomic(out / "figure.png", b"\x89PNG")  # how run figures are written
     finally:
         os.umask(old)
-    assert report.records[0]["converged"] is False
+    assert report.records[0].result is None and report.records[0].status == "error"
     modes = {p.name: oct(p.stat().st_mode & 0o777) for p in out.iterdir()}
     assert modes == {"broken.json": oct(0o644), "summary.csv": oct(0o644),
                      "figure.png": oct(0o644)}
 
 
-def test_summary_says_the_band_of_every_metric_and_what_ended_on_a_bound():
-    from railtune.batch import SUMMARY_COLUMNS, summary_row
+def _run_record(**objective):
+    """A solved run's record, typed, with the fields the summary reads."""
+    from railtune.batch import BatchRecord, NoiseCover, RunRecord
+    from railtune.model.dampers import OneMassDamper
+    from railtune.tuning.comparison import MetricRecord
+    from railtune.tuning.solve import ObjectiveRecord, SolverRecord, SolveResult, StartRecord
+    from railtune.tuning.status import Status
 
-    record = {
-        "problem": "p", "status": "optimal",
-        "objective": {"kind": "band-level", "value": -170.0, "band_hz": [447.0, 2239.5]},
-        "metrics": {"peak": {"value": 1e-8}, "noise": {"value": 107.5},
-                    "noise-change": {"value": -2.25}},
-        "at_bound": {"k1": "upper", "m2": "lower"},
-        "batch": {"key": "p", "noise": {"band_hz": [125.0, 5000.0],
-                                        "speeds_kmh": [80.0, 120.0, 160.5]}},
-    }
+    damper = OneMassDamper(m1=4.0, k1=50e6, eta1=0.3)
+    result = SolveResult(
+        problem="p", status=Status.OPTIMAL,
+        objective=ObjectiveRecord(**{"kind": "band-level", "value": -170.0, "units": "dB",
+                                     "band_hz": (447.0, 2239.5), "aggregate": "worst",
+                                     **objective}),
+        damper=damper, natural_frequencies_hz=(560.0,),
+        start=StartRecord(source="given", damper=damper, objective=-169.0),
+        metrics={"peak": MetricRecord(value=1e-8, units="m/N"),
+                 "noise": MetricRecord(value=107.5, units="dB(A)"),
+                 "noise-change": MetricRecord(value=-2.25, units="dB(A)")},
+        solver=SolverRecord(iterations=7, seconds=0.5, ipopt_status="Solve_Succeeded",
+                            relaxation_seconds=0.0, starts=1, nlp_build_seconds=0.1),
+        at_bound={"k1": "upper", "m2": "lower"})
+    batch = BatchRecord(file="p.toml", sha256="", objective_override=None, key="p",
+                        noise=NoiseCover(band_hz=(125.0, 5000.0), speeds_kmh=(80.0, 120.0, 160.5),
+                                         sources=("rail",)))
+    return RunRecord(problem="p", batch=batch, result=result)
+
+
+def test_summary_says_the_band_of_every_metric_and_what_ended_on_a_bound():
+    import dataclasses
+
+    from railtune.batch import SUMMARY_COLUMNS, RunRecord, summary_row
+
+    record = _run_record()
     row = summary_row(record)
     assert set(row) == set(SUMMARY_COLUMNS)
     assert row["objective_band_hz"] == row["metrics_band_hz"] == "447-2239.5"
     assert row["noise_band_hz"] == "125-5000" and row["noise_speeds_kmh"] == "80;120;160.5"
     assert row["at_bound"] == "k1=upper;m2=lower"
-    # a metric record's own band wins over the objective's
-    record["metrics"]["peak"]["band_hz"] = [100.0, 3000.0]
-    assert summary_row(record)["metrics_band_hz"] == "100-3000"
+    assert row["noise_dba"] == "107.5" and row["noise_change_dba"] == "-2.25"
+    assert row["iterations"] == "7" and row["natural_frequency_high_hz"] == ""
     # none on a bound, and a record from before at_bound existed: both empty
-    assert summary_row({**record, "at_bound": {}})["at_bound"] == ""
-    del record["at_bound"]
-    assert summary_row(record)["at_bound"] == ""
+    none = dataclasses.replace(record, result=dataclasses.replace(record.result, at_bound={}))
+    assert summary_row(none)["at_bound"] == ""
+    data = record.to_dict()
+    del data["at_bound"]
+    assert summary_row(RunRecord.from_dict(data))["at_bound"] == ""
     # band edges that %g would round are written exactly
-    record["objective"]["band_hz"] = [100.0, 1234567.25]
-    assert summary_row(record)["objective_band_hz"] == "100-1234567.25"
+    wide = _run_record(band_hz=(100.0, 1234567.25))
+    assert summary_row(wide)["objective_band_hz"] == "100-1234567.25"
+
+
+def test_a_run_record_reads_back_as_written(batch_dir, tmp_path):
+    from railtune.batch import RunRecord, read_record
+
+    report = run_batch([batch_dir / "tune-d595-band-average.toml", batch_dir / "broken.toml"],
+                       tmp_path / "out", workers=1, progress=False, figures=False)
+    for record in report.records:
+        text = (tmp_path / "out" / f"{record.batch.key}.json").read_text()
+        back = read_record(tmp_path / "out" / f"{record.batch.key}.json")
+        assert json.dumps(back.to_dict(), indent=2) + "\n" == text
+        assert back.status == record.status and back.error == record.error
+    assert RunRecord.from_dict(_run_record().to_dict()).to_dict() == _run_record().to_dict()
+    (tmp_path / "out" / "junk.json").write_text('{"status": "optimal"}')
+    assert read_record(tmp_path / "out" / "junk.json") is None
 
 
 def test_a_run_records_its_noise_band_and_speeds(problems_dir, tmp_path, monkeypatch):
@@ -237,12 +277,12 @@ def test_a_run_records_its_noise_band_and_speeds(problems_dir, tmp_path, monkeyp
 
     monkeypatch.setattr(module, "solve", stop)
     path = problems_dir / "tuning" / "tune-d595-noise.toml"
-    record = run_one(Run(str(path), None, "noise"))
+    record = run_one(Run(str(path), None, "noise")).to_dict()
     assert record["batch"]["noise"] == {"band_hz": [125.0, 5000.0],
                                         "speeds_kmh": [80.0, 120.0, 160.0],
                                         "sources": ["rail"]}
     plain = run_one(Run(str(problems_dir / "tuning" / "tune-d595-peak.toml"), None, "peak"))
-    assert plain["batch"]["noise"] is None
+    assert plain.batch.noise is None
 
 
 def _slow_batch(problems_dir, folder):

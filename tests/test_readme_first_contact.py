@@ -6,7 +6,8 @@ import tomllib
 import pytest
 from conftest import ROOT
 
-from railtune.cli import _parser, main
+from railtune.cli import main
+from railtune.cli.parser import build_parser as _parser
 from railtune.model.dampers import DAMPER_MODELS
 
 README = (ROOT / "README.md").read_text()

@@ -24,7 +24,7 @@ def batch_out(problems_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("batch") / "out"
     report = run_batch([folder], out, objectives=["peak", "band-level"], workers=1,
                        progress=False)
-    assert [r["status"] for r in report.records] == ["error", "error", "optimal", "optimal"]
+    assert [r.status for r in report.records] == ["error", "error", "optimal", "optimal"]
     return out
 
 
@@ -200,7 +200,7 @@ def test_report_shows_a_damper_as_the_solve_summary_does():
     from railtune.tuning.summary import damper_line
 
     damper = TwoMassDamper(m1=2.0, m2=2.5, k1=80e6, k2=20.5e6, eta1=0.3, eta2=0.2)
-    text = _damper_text(damper.to_dict())
+    text = _damper_text(damper)  # the typed damper the run record holds
     assert text.startswith("model = two-mass, ")
     assert text.endswith(damper_line(damper))
     assert "k2 = 20.5 MN/m" in text and "m2 = 2.5 kg" in text and "eta1 = 0.3" in text

@@ -20,13 +20,14 @@ from typing import Any
 import numpy as np
 
 from railtune.calibration.fit import Fit, fit
-from railtune.core.display import field_units
+from railtune.core.display import field_units, show
 from railtune.core.errors import ProblemFileError, RailtuneError
-from railtune.core.files import write_text_atomic
+from railtune.core.files import csv_table, write_text_atomic
+from railtune.core.records import from_data, to_data
 from railtune.model.support import Support
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.problem import Problem
-from railtune.tuning.status import SUCCESS
+from railtune.tuning.status import SUCCESS, Status
 
 __all__ = ["CalibrationResult", "calibrate", "fitted_data"]
 
@@ -91,7 +92,100 @@ class CalibrationResult:
                 "band_hz": band.tolist(), "measured_db_per_m": measured.tolist(),
                 "fitted_db_per_m": fitted.tolist()},
             "solver": {"iterations": f.iterations, "starts": f.starts, "seconds": f.seconds},
+            "receptance": None if f.receptance_frequency is None else {
+                "frequency_hz": to_data(f.receptance_frequency),
+                "measured": to_data(f.receptance_measured),
+                "fitted_m_per_n": to_data(f.receptance_fitted)},
         }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], problem: Problem) -> CalibrationResult:
+        """Return the result :meth:`to_dict` wrote as ``data``, with the fitted ``problem``.
+
+        The record holds the fit, not the problem: give the fitted problem (the
+        file ``railtune calibrate --out`` wrote, loaded).
+
+        Raises
+        ------
+        RailtuneError
+            For data that is not a calibration record, naming the field.
+        """
+        try:
+            parameters = data["parameters"]
+            decay, receptance = data.get("decay_rate"), data.get("receptance")
+            solver = data["solver"]
+
+            def array(value: Any) -> np.ndarray | None:
+                return None if value is None else from_data(np.ndarray, value)
+
+            result = Fit(
+                status=Status(data["status"]),
+                values={k: float(p["value"]) for k, p in parameters.items()},
+                standard_error={k: float(p["standard_error"]) for k, p in parameters.items()},
+                interval={k: (float(p["interval_95"][0]), float(p["interval_95"][1]))
+                          for k, p in parameters.items()},
+                correlation=np.array(data["correlation"]["matrix"], dtype=float),
+                not_identifiable={k: p["note"] for k, p in parameters.items()
+                                  if not p["identifiable"]},
+                rms_db={k: float(v) for k, v in data["rms_residual_db"].items()},
+                decay_band=array(decay and decay["band_hz"]),
+                decay_measured=array(decay and decay["measured_db_per_m"]),
+                decay_fitted=array(decay and decay["fitted_db_per_m"]),
+                receptance_frequency=array(receptance and receptance["frequency_hz"]),
+                receptance_measured=array(receptance and receptance["measured"]),
+                receptance_fitted=array(receptance and receptance["fitted_m_per_n"]),
+                iterations=int(solver["iterations"]), starts=int(solver["starts"]),
+                seconds=float(solver["seconds"]))
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise RailtuneError(f"not a calibration record ({type(exc).__name__}: {exc}); "
+                                f"give the JSON railtune calibrate --json wrote") from None
+        return cls(fit=result, problem=problem, source=str(data["source"]))
+
+    def summary(self) -> str:
+        """Return the lines ``railtune calibrate`` prints of the fit.
+
+        The status and effort, the measurements with their rms residuals, each
+        fitted value with its standard error and 95 % interval (marked where the
+        data cannot pin it down, with the reason), and the strongly correlated
+        pairs (``|r| > 0.9``).
+        """
+        fit = self.fit
+        measured = ", ".join(f"{kind.replace('_', ' ')} (rms residual {rms:.2f} dB)"
+                             for kind, rms in fit.rms_db.items())
+        lines = [f"{self.problem.name}: {fit.status.value} after {fit.iterations} IPOPT "
+                 f"iterations over {fit.starts} start(s), {fit.seconds:.2f} s",
+                 f"fitted to: {measured}"]
+        for name, value in fit.values.items():
+            unit = UNITS[name]
+            lo, hi = fit.interval[name]
+            flag = "  (not identifiable)" if name in fit.not_identifiable else ""
+            lines.append(f"  {name} = {show(value, unit)} +- "
+                         f"{show(fit.standard_error[name], unit)} "
+                         f"(95 %: {show(lo, unit)} ... {show(hi, unit)}){flag}")
+        if fit.not_identifiable:
+            lines.append("not identifiable from these data: " + "; ".join(
+                f"{name}: {why}" for name, why in fit.not_identifiable.items()))
+        names = list(fit.values)
+        strong = [f"{names[i]} / {names[j]} {fit.correlation[i, j]:+.2f}"
+                  for i in range(len(names)) for j in range(i + 1, len(names))
+                  if abs(fit.correlation[i, j]) > 0.9]
+        if strong:
+            lines.append("strongly correlated: " + "; ".join(strong))
+        return "\n".join(lines)
+
+    def to_csv(self, path: str | os.PathLike | None = None) -> str:
+        """Return (and write atomically to ``path``) the fitted values as CSV.
+
+        Columns ``parameter,value,units,standard_error,interval_95_low,
+        interval_95_high,identifiable``, one row per fitted parameter (SI).
+        """
+        f = self.fit
+        rows = ([name, repr(value), UNITS[name], repr(f.standard_error[name]),
+                 repr(f.interval[name][0]), repr(f.interval[name][1]),
+                 "no" if name in f.not_identifiable else "yes"]
+                for name, value in f.values.items())
+        return csv_table(["parameter", "value", "units", "standard_error", "interval_95_low",
+                          "interval_95_high", "identifiable"], rows, path)
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:
         """Return (and write atomically to ``path``) :meth:`to_dict` as JSON."""
