@@ -54,8 +54,20 @@ from railtune.tuning.status import SUCCEEDED
 if TYPE_CHECKING:  # each worker imports the solve when it runs
     from railtune.tuning.solve import SolveResult
 
-__all__ = ["SUMMARY_COLUMNS", "BatchInterrupted", "BatchReport", "BatchRecord", "NoiseCover",
-           "Run", "RunRecord", "plan_runs", "read_record", "run_batch", "run_one", "summary_row"]
+__all__ = [
+    "SUMMARY_COLUMNS",
+    "BatchInterrupted",
+    "BatchRecord",
+    "BatchReport",
+    "NoiseCover",
+    "Run",
+    "RunRecord",
+    "plan_runs",
+    "read_record",
+    "run_batch",
+    "run_one",
+    "summary_row",
+]
 
 
 SUMMARY_COLUMNS = (
@@ -345,6 +357,8 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[RunRecord, bytes | None]:
             figure = f"{run.key}.png"
         except Exception as exc:  # a figure is not worth a run
             figure_error = _describe(exc)
+    if result is not None:  # what the JSON holds: no receptances to ship back from a worker
+        result = type(result).from_dict(result.to_dict())
     batch = BatchRecord(file=run.path, sha256=_sha256(run.path),
                         objective_override=run.objective, key=run.key, noise=noise,
                         figure=figure, figure_error=figure_error,

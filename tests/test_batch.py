@@ -201,11 +201,11 @@ def test_batch_files_have_the_permissions_of_any_new_file(batch_dir, tmp_path):
 
 
 def _run_record(**objective):
-    """A solved run's record, typed, with the fields the summary reads."""
+    """Return a solved run's record, typed, with the fields the summary reads."""
     from railtune.batch import BatchRecord, NoiseCover, RunRecord
     from railtune.model.dampers import OneMassDamper
     from railtune.tuning.comparison import MetricRecord
-    from railtune.tuning.solve import ObjectiveRecord, SolverRecord, SolveResult, StartRecord
+    from railtune.tuning.solve import ObjectiveRecord, SolveResult, SolverRecord, StartRecord
     from railtune.tuning.status import Status
 
     damper = OneMassDamper(m1=4.0, k1=50e6, eta1=0.3)

@@ -126,7 +126,7 @@ def _annotation(cls: type, f: dataclasses.Field) -> Any:
         hint = f.type
         if isinstance(hint, str):
             owner = next(c for c in cls.__mro__ if f.name in getattr(c, "__annotations__", {}))
-            hint = eval(hint, dict(vars(sys.modules[owner.__module__])))  # noqa: S307
+            hint = eval(hint, dict(vars(sys.modules[owner.__module__])))
         _HINTS[key] = hint
     return _HINTS[key]
 

@@ -277,7 +277,11 @@ class SolveResult(Record):
         return result
 
     def summary(self) -> str:
-        """Return the text ``railtune solve`` prints (:func:`railtune.tuning.summary.solve_summary`)."""
+        """Return the text ``railtune solve`` prints.
+
+        :func:`~railtune.tuning.summary.solve_summary`; the record holds all it
+        reads, so a result read back prints the same text.
+        """
         from railtune.tuning.summary import solve_summary
 
         return "\n".join(solve_summary(self, self.objective.scenarios))
