@@ -377,8 +377,7 @@ def _draw(result: SolveResult, title: str) -> bytes:
     """Return ``result.plot()`` as PNG bytes and release the figure."""
     import matplotlib.pyplot as plt
 
-    axes = result.plot(title=title)
-    figure = axes.figure if hasattr(axes, "figure") else axes.flat[0].figure
+    figure = result.plot(title=title)
     try:
         buf = io.BytesIO()
         figure.savefig(buf, format="png", dpi=FIGURE_DPI)

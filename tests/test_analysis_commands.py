@@ -54,7 +54,7 @@ def test_receptance_plot_legend_and_marks(problems_dir):
     bare = railtune.receptance(problem.track.bare(), frequency=problem.frequency,
                                force_x=problem.force_x, response_x=problem.response_x)
     natural = problem.track.damper.natural_frequencies()
-    ax = result.plot(bare=bare, ppr_hz=982.0, natural_hz=natural)
+    (ax,) = result.plot(bare=bare, ppr_hz=982.0, natural_hz=natural).axes
     try:
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
         assert labels == ["with damper", "bare track", "pinned-pinned resonance (bare) 982 Hz",

@@ -429,7 +429,7 @@ def test_result_is_frozen_and_plots_on_given_axes(problems_dir, tmp_path):
     with pytest.raises(ValueError):
         result.sound_power_db[0, 0] = 0.0
     fig, ax = plt.subplots()
-    assert result.plot(ax=ax) is ax
+    assert result.plot(ax=ax) is fig  # every result's plot returns the figure it drew on
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == [f"120 km/h, with damper: {result.level_a[0]:.1f} dB(A)",
                       f"120 km/h, bare: {result.level_a_bare[0]:.1f} dB(A)"]

@@ -22,17 +22,23 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 class Colour(enum.Enum):
+    """An enum field."""
+
     RED = "red"
 
 
 @dataclass(frozen=True, kw_only=True)
 class Inner(Record):
+    """A nested record."""
+
     value: float | None
     band: tuple[float, float]
 
 
 @dataclass(frozen=True, kw_only=True)
 class Outer(Record):
+    """A record with every kind of field the rules cover."""
+
     name: str
     colour: Colour
     count: int
@@ -78,7 +84,7 @@ def test_the_record_rules_round_trip_every_kind_of_field():
 
 def test_a_record_that_does_not_fit_is_refused_naming_the_field():
     good = Inner(value=1.0, band=(1.0, 2.0)).to_dict()
-    with pytest.raises(RailtuneError, match="unknown field.*colour"):
+    with pytest.raises(RailtuneError, match=r"unknown field.*colour"):
         Inner.from_dict({**good, "colour": "red"})
     with pytest.raises(RailtuneError, match="needs the field 'band'"):
         Inner.from_dict({"value": 1.0})

@@ -67,7 +67,7 @@ def _lines(ax):
     return len(ax.get_lines())
 
 
-def test_plot_draws_on_the_given_axes_and_returns_them(problem, solved):
+def test_plot_draws_on_the_given_axes_and_returns_their_figure(problem, solved):
     receptance = railtune.receptance(problem)
     assert receptance.x.size == 1
     decay = railtune.decay_rate(problem)
@@ -82,7 +82,7 @@ def test_plot_draws_on_the_given_axes_and_returns_them(problem, solved):
             solved.plot(axes[1, 1]),
         ]
         assert plt.get_fignums() == before  # no new figure
-        assert all(a is b for a, b in zip(drawn, axes.flat, strict=True))
+        assert all(d is fig for d in drawn)  # every result's plot returns its figure
         # receptance + bare + the PPR marker; decay rate + ISO 3095 step; two waves + EN
         # 15461 points; bare, start and tuned
         assert [_lines(a) for a in axes.flat] == [3, 2, 3, 3]
@@ -98,7 +98,7 @@ def test_plot_draws_on_the_given_axes_and_returns_them(problem, solved):
 def test_plot_without_axes_creates_one_figure(problem):
     result = railtune.receptance(problem)
     before = set(plt.get_fignums())
-    ax = result.plot()
+    (ax,) = result.plot().axes
     try:
         assert set(plt.get_fignums()) - before == {ax.figure.number}
         assert _lines(ax) == 1
@@ -202,15 +202,23 @@ def test_solve_json_follows_the_damper_and_the_objective(solved):
 
 
 def test_summary_row_lists_every_natural_frequency():
+    import dataclasses
+
+    from test_batch import _run_record
+
+    from railtune.batch import BatchRecord, RunRecord
+
+    solved = _run_record()
     for n in range(1, 7):
         freqs = [100.0 * (i + 1) + 0.25 for i in range(n)]
-        row = summary_row({"problem": "p", "status": "optimal", "natural_frequencies_hz": freqs,
-                           "batch": {"key": "p"}})
+        result = dataclasses.replace(solved.result, natural_frequencies_hz=tuple(freqs))
+        row = summary_row(dataclasses.replace(solved, result=result))
         assert set(row) == set(SUMMARY_COLUMNS)
         assert [float(f) for f in row["natural_frequencies_hz"].split(";")] == freqs
         assert float(row["natural_frequency_low_hz"]) == freqs[0]
         assert row["natural_frequency_high_hz"] == ("" if n == 1 else repr(freqs[-1]))
-    empty = summary_row({"problem": "broken", "status": "error", "error": "bad file"})
+    empty = summary_row(RunRecord(problem="broken", error="bad file", batch=BatchRecord(
+        file="broken.toml", sha256="", objective_override=None, key="broken")))
     assert empty["natural_frequencies_hz"] == empty["natural_frequency_low_hz"] == ""
 
 

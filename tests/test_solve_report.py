@@ -193,7 +193,7 @@ def test_report_figure_has_three_panels(result):
     import matplotlib.pyplot as plt
 
     before = set(plt.get_fignums())
-    axes = result.plot()
+    axes = result.plot().axes
     try:
         assert len(axes) == 3 and set(plt.get_fignums()) - before == {axes[0].figure.number}
         levels, decay, narrow = axes
@@ -226,7 +226,7 @@ def test_plot_on_one_axes_draws_the_receptance_panel(result):
 
     fig, ax = plt.subplots()
     try:
-        assert result.plot(ax) is ax
+        assert result.plot(ax) is fig  # the figure of the one panel drawn on ax
         assert len(ax.collections) == 2  # the PPR and the natural frequencies
         assert _labels(ax)[:4] == ["bare track", "reference damper", "start (relaxation)",
                                    "tuned"]

@@ -340,9 +340,9 @@ def test_the_plot_shows_every_source(paper, tmp_path):
 
     matplotlib.use("Agg")
     result = rolling_noise(paper.case, total_spec(paper, speeds=(80.0, 160.0)))
-    ax = result.plot()
-    labels = " ".join(line.get_label() for line in np.ravel(ax)[0].get_lines())
+    ax = result.plot().axes
+    labels = " ".join(line.get_label() for line in ax[0].get_lines())
     assert "sleeper" in labels and "wheel" in labels and "total" in labels
     buffer = io.BytesIO()
-    np.ravel(ax)[0].figure.savefig(buffer, format="png")
+    ax[0].figure.savefig(buffer, format="png")
     assert buffer.tell() > 10_000

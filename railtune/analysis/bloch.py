@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from railtune.analysis.plotting import draw_bloch, new_axes
+from railtune.analysis.plotting import draw_bloch, figure_of, new_axes
 from railtune.analysis.results import DecayRateResult
 from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table
@@ -95,7 +95,7 @@ class BlochWaves(Record):
 
     def plot(self, ax: Any = None, *, decay: DecayRateResult | None = None,
              title: str = "") -> Any:
-        """Plot the decay (dB/m) of both waves against frequency; return the axes.
+        """Plot the decay (dB/m) of both waves against frequency; return the figure.
 
         Parameters
         ----------
@@ -108,10 +108,11 @@ class BlochWaves(Record):
 
         Returns
         -------
-        matplotlib.axes.Axes
-            The axes drawn.
+        matplotlib.figure.Figure
+            The figure of the axes drawn.
         """
-        return draw_bloch(new_axes() if ax is None else ax, self, decay=decay, title=title)
+        return figure_of(draw_bloch(new_axes() if ax is None else ax, self, decay=decay,
+                                    title=title))
 
 
 def _inv2(m):

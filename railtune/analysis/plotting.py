@@ -50,6 +50,14 @@ def new_axes(columns: int = 1) -> Any:
     return axes
 
 
+def figure_of(ax: Any) -> Any:
+    """Return the figure of ``ax`` (one axes, or an array or sequence of them).
+
+    Every result's ``plot`` returns this: the same type whatever it drew on.
+    """
+    return np.ravel(np.asarray(ax, dtype=object))[0].figure
+
+
 def _finish(ax: Any, xlabel: str, ylabel: str, title: str) -> Any:
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)

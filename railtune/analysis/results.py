@@ -2,7 +2,7 @@
 
 Each result follows the results' protocol: ``to_dict``/``from_dict`` (a
 record, :mod:`railtune.core.records`), ``to_csv`` (its table), ``plot(ax=None)``
-(returns the axes it drew, creating a figure only when none is given) and
+(returns the figure it drew on, creating one only when no axes are given) and
 ``summary()`` (the lines the command line prints of it).
 """
 
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from railtune.analysis.plotting import draw_decay_rate, draw_receptance, new_axes
+from railtune.analysis.plotting import draw_decay_rate, draw_receptance, figure_of, new_axes
 from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table
 from railtune.core.frozen import freeze_arrays
@@ -100,7 +100,7 @@ class ReceptanceResult(Record):
 
     def plot(self, ax: Any = None, *, bare: ReceptanceResult | None = None,
              ppr_hz: float | None = None, natural_hz: Any = None, title: str = "") -> Any:
-        """Plot the magnitude (dB re 1 m/N) against log frequency; return the axes.
+        """Plot the magnitude (dB re 1 m/N) against log frequency; return the figure.
 
         Parameters
         ----------
@@ -117,11 +117,12 @@ class ReceptanceResult(Record):
 
         Returns
         -------
-        matplotlib.axes.Axes
-            The axes drawn, one line per response point (plus the bare track's).
+        matplotlib.figure.Figure
+            The figure of the axes drawn: one line per response point (plus the
+            bare track's).
         """
-        return draw_receptance(new_axes() if ax is None else ax, self, bare=bare,
-                               ppr_hz=ppr_hz, natural_hz=natural_hz, title=title)
+        return figure_of(draw_receptance(new_axes() if ax is None else ax, self, bare=bare,
+                                         ppr_hz=ppr_hz, natural_hz=natural_hz, title=title))
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,7 +215,7 @@ class DecayRateResult(Record):
 
     def plot(self, ax: Any = None, *, bare: DecayRateResult | None = None,
              title: str = "") -> Any:
-        """Plot the decay rate (dB/m) per band with the EN ISO 3095 limit; return the axes.
+        """Plot the decay rate (dB/m) per band with the EN ISO 3095 limit; return the figure.
 
         Parameters
         ----------
@@ -227,7 +228,8 @@ class DecayRateResult(Record):
 
         Returns
         -------
-        matplotlib.axes.Axes
-            The axes drawn.
+        matplotlib.figure.Figure
+            The figure of the axes drawn.
         """
-        return draw_decay_rate(new_axes() if ax is None else ax, self, bare=bare, title=title)
+        return figure_of(draw_decay_rate(new_axes() if ax is None else ax, self, bare=bare,
+                                         title=title))

@@ -12,8 +12,6 @@ __all__ = ["run"]
 
 def run(args: argparse.Namespace) -> CommandResult:
     """Fit; a fit that does not converge keeps its outputs and exits 1 with a warning."""
-    import numpy as np
-
     from railtune.problemfile.builder import load_problem
     from railtune.problemfile.calibration import calibrate
     from railtune.problemfile.errors import in_file
@@ -27,7 +25,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     lines = (*result.summary().splitlines(), *(f"note: {note}" for note in notes))
     outputs = (*file_output(args.out, result.fitted_toml),
                *file_output(args.json, result.to_json),
-               *plot_output(args.plot, lambda: np.atleast_1d(result.plot())[0]))
+               *plot_output(args.plot, result.plot))
     warnings: tuple[str, ...] = ()
     if not result.converged:
         warnings = (f"{problem.name}: the fit did not converge (IPOPT status "

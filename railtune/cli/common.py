@@ -68,15 +68,14 @@ def file_output(path: str | None, write: Callable[[str], object]) -> tuple[Outpu
 
 
 def plot_output(path: str | None, draw: Callable[[], Any]) -> tuple[Output, ...]:
-    """Return the image output of ``draw()`` (the axes drawn), or none without ``--plot``.
+    """Return the image output of ``draw()`` (a result's figure), or none without ``--plot``.
 
     The figure is drawn when the output is written, saved atomically and released.
     """
     def write(target: str) -> None:
         import matplotlib.pyplot as plt
 
-        ax = draw()
-        figure = ax.figure if hasattr(ax, "figure") else ax.flat[0].figure
+        figure = draw()
         try:
             save_figure_atomic(figure, target, dpi=120)
         finally:

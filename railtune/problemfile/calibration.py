@@ -233,15 +233,20 @@ class CalibrationResult:
         """Plot measured against fitted: decay rate per band (with ISO 3095) and receptance.
 
         ``ax``: one axes per kind measured (the decay rate first); new stacked ones
-        when omitted.  Returns the axes drawn on (an array of two for both kinds).
+        when omitted.  Returns the figure drawn on.
         """
         from railtune.analysis.decay import ISO3095_VERTICAL_LIMIT
-        from railtune.analysis.plotting import draw_calibration, new_axes, new_report_axes
+        from railtune.analysis.plotting import (
+            draw_calibration,
+            figure_of,
+            new_axes,
+            new_report_axes,
+        )
 
         if ax is None:
             ax = new_axes() if len(self.fit.rms_db) == 1 else new_report_axes(2)
         draw_calibration(ax, self.fit, ISO3095_VERTICAL_LIMIT)
-        return ax
+        return figure_of(ax)
 
 
 def calibrate(problem: Problem) -> CalibrationResult:

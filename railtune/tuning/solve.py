@@ -13,7 +13,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from railtune.analysis.plotting import draw_solve_report, draw_tuning, new_report_axes
+from railtune.analysis.plotting import (
+    draw_solve_report,
+    draw_tuning,
+    figure_of,
+    new_report_axes,
+)
 from railtune.analysis.results import ReceptanceResult
 from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
@@ -318,7 +323,7 @@ class SolveResult(Record):
 
     def plot(self, ax: Any = None, *, band: tuple[float, float] | None = None,
              title: str = "") -> Any:
-        """Plot the report figure, or the narrow-band receptance on given axes; return the axes.
+        """Plot the report figure, or the narrow-band receptance on given axes; return the figure.
 
         Without ``ax``, a new figure of three panels: the one-third-octave band
         levels of the bare track, the reference damper, the start and the tuned
@@ -339,16 +344,16 @@ class SolveResult(Record):
 
         Returns
         -------
-        matplotlib.axes.Axes or ndarray of three Axes
-            The axes drawn.
+        matplotlib.figure.Figure
+            The figure of the axes drawn (three panels, or the one given).
         """
         self._receptances()
         band = self.objective.band_hz if band is None else band
         if ax is None:
             ax = new_report_axes(3)
         if hasattr(ax, "plot"):
-            return draw_tuning(ax, self, band=band, title=title)
-        return draw_solve_report(ax, self, band=band, title=title)
+            return figure_of(draw_tuning(ax, self, band=band, title=title))
+        return figure_of(draw_solve_report(ax, self, band=band, title=title))
 
 
 def _objective_record(spec: TuningSpec, value: float) -> ObjectiveRecord:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from railtune.analysis.noise.weighting import a_weighted_total
-from railtune.analysis.plotting import draw_noise, draw_noise_sources, new_axes
+from railtune.analysis.plotting import draw_noise, draw_noise_sources, figure_of, new_axes
 from railtune.core.files import csv_table
 from railtune.core.frozen import freeze_arrays
 from railtune.core.records import Record
@@ -279,7 +279,7 @@ class NoiseResult(Record):
         return columns
 
     def plot(self, ax: Any = None, *, title: str = "") -> Any:
-        """Plot the A-weighted band spectra ``L_W,i + A_i``, bare and damped; return the axes.
+        """Plot the A-weighted band spectra ``L_W,i + A_i``, bare and damped; return the figure.
 
         The rail alone: one colour per speed, the track as given solid, the bare
         track dashed; the legend gives each curve's ``L_WA`` in dB(A).  With more
@@ -296,15 +296,15 @@ class NoiseResult(Record):
 
         Returns
         -------
-        matplotlib.axes.Axes or ndarray of them
-            The axes drawn.
+        matplotlib.figure.Figure
+            The figure of the axes drawn (one axes, or one per speed).
         """
         if self.sources == ("rail",):
-            return draw_noise(new_axes() if ax is None else ax, self, title=title)
+            return figure_of(draw_noise(new_axes() if ax is None else ax, self, title=title))
         axes = np.ravel(new_axes(len(self.speeds)) if ax is None else ax)
         if axes.size != len(self.speeds):
             raise ValueError(f"plot needs one axes per speed ({len(self.speeds)}), got "
                              f"{axes.size}")
         for s, axis in enumerate(axes):
             draw_noise_sources(axis, self, s, title=title)
-        return axes
+        return figure_of(axes)
