@@ -88,8 +88,7 @@ bands); ``metrics_band_hz`` the band over which ``peak_m_per_n``,
 ``band_average_m_per_n``, ``band_level_db`` and ``decay_rate_db_per_m`` were
 evaluated (the tuned design under each objective kind, worst case over the
 scenarios: :func:`railtune.tuning.solve.metrics` evaluates them over the
-objective's band, so today the two columns agree; a metric record's own
-``band_hz``, where a record has one, is taken instead); ``noise_band_hz`` the range
+objective's band, so the two columns agree); ``noise_band_hz`` the range
 of the one-third-octave band centres and ``noise_speeds_kmh`` the train speeds
 (";"-separated) of the noise columns, ``noise_sources`` the sources summed
 (``rail;sleeper;wheel``).  ``noise_dba`` is the A-weighted rolling-noise sound
