@@ -1,4 +1,4 @@
-"""The command line's shape: one module per command returning a result, errors in the file's words."""
+"""The command line: one module per command returning a result; errors in the file's words."""
 
 import argparse
 import importlib
@@ -21,7 +21,7 @@ def test_every_command_of_the_parser_has_a_module_with_run():
     assert set(sub.choices) == set(COMMANDS)
     for name in COMMANDS:
         assert callable(importlib.import_module(COMMANDS.lookup(name)).run)
-    with pytest.raises(RailtuneError, match="did you mean|known|registered"):
+    with pytest.raises(RailtuneError, match=r"did you mean|known|registered"):
         COMMANDS.lookup("recepance")
 
 
