@@ -127,13 +127,21 @@ def test_problems_with_noise_report_it_whatever_the_objective(problems_dir):
 
 
 def test_batch_summary_has_the_noise_columns():
-    from railtune.batch import SUMMARY_COLUMNS, summary_row
+    import dataclasses
 
-    record = {"metrics": {"noise": {"value": 107.5}, "noise-change": {"value": -2.25}}}
-    row = summary_row(record)
+    from test_batch import _run_record
+
+    from railtune.batch import SUMMARY_COLUMNS, summary_row
+    from railtune.tuning.comparison import MetricRecord
+
+    record = _run_record()
+    metrics = {"noise": MetricRecord(value=107.5, units="dB(A)"),
+               "noise-change": MetricRecord(value=-2.25, units="dB(A)")}
+    row = summary_row(dataclasses.replace(
+        record, result=dataclasses.replace(record.result, metrics=metrics)))
     assert {"noise_dba", "noise_change_dba"} <= set(SUMMARY_COLUMNS)
     assert row["noise_dba"] == "107.5" and row["noise_change_dba"] == "-2.25"
-    assert summary_row({})["noise_dba"] == ""
+    assert summary_row(dataclasses.replace(record, result=None))["noise_dba"] == ""
     text = io.StringIO()
     csv.DictWriter(text, fieldnames=SUMMARY_COLUMNS).writerow(row)
     assert "107.5" in text.getvalue()

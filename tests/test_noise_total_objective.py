@@ -203,14 +203,23 @@ def test_the_shipped_total_tuning_file_reads(problems_dir):
 
 
 def test_the_batch_summary_and_the_report_carry_the_split(tmp_path):
-    from railtune.batch import SUMMARY_COLUMNS, summary_row
-    from railtune.report import _run_section
+    import dataclasses
 
-    record = {"metrics": {"noise": {"value": 104.25}, "noise-change": {"value": -3.25},
-                          "noise-rail": {"value": 103.5}, "noise-rail-change": {"value": -3.75},
-                          "noise-sleeper": {"value": 83.125}, "noise-wheel": {"value": 96.75}},
-              "batch": {"noise": {"band_hz": [125.0, 5000.0], "speeds_kmh": [80.0],
-                                  "sources": ["rail", "sleeper", "wheel"]}}}
+    from test_batch import _run_record
+
+    from railtune.batch import SUMMARY_COLUMNS, NoiseCover, summary_row
+    from railtune.report import _run_section
+    from railtune.tuning.comparison import MetricRecord
+
+    record = _run_record()
+    metrics = {name: MetricRecord(value=value, units="dB(A)") for name, value in (
+        ("noise", 104.25), ("noise-change", -3.25), ("noise-rail", 103.5),
+        ("noise-rail-change", -3.75), ("noise-sleeper", 83.125), ("noise-wheel", 96.75))}
+    noise = NoiseCover(band_hz=(125.0, 5000.0), speeds_kmh=(80.0,),
+                       sources=("rail", "sleeper", "wheel"))
+    record = dataclasses.replace(record, result=dataclasses.replace(record.result,
+                                                                    metrics=metrics),
+                                 batch=dataclasses.replace(record.batch, noise=noise))
     row = summary_row(record)
     assert {"noise_sources", "noise_rail_dba", "noise_rail_change_dba", "noise_sleeper_dba",
             "noise_wheel_dba"} <= set(SUMMARY_COLUMNS)

@@ -6,17 +6,43 @@ The numbers are those of :class:`~railtune.tuning.solve.SolveResult` (SI);
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from railtune.core.display import display_unit, quantity_unit, show, show_number
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
-from railtune.tuning.comparison import NOISE_CHANGE, NOISE_RAIL, NOISE_RAIL_CHANGE
+from railtune.tuning.comparison import NOISE_CHANGE, NOISE_RAIL, NOISE_RAIL_CHANGE, Comparison
+from railtune.tuning.records import ObjectiveRecord, SolverRecord, StartRecord
+from railtune.tuning.status import Status
 
-if TYPE_CHECKING:  # the command line loads this module before the solve's
-    from railtune.tuning.solve import SolveResult
 
-__all__ = ["DESIGN_TITLES", "damper_line", "parameter_text", "solve_summary"]
+class SolveRecord(Protocol):
+    """What the summary reads of a solve: a :class:`~railtune.tuning.solve.SolveResult`.
+
+    A protocol, so that the result (whose ``summary()`` calls this module) and
+    this module do not import each other.
+    """
+
+    @property
+    def problem(self) -> str: ...  # noqa: D102
+    @property
+    def status(self) -> Status: ...  # noqa: D102
+    @property
+    def objective(self) -> ObjectiveRecord: ...  # noqa: D102
+    @property
+    def damper(self) -> Damper: ...  # noqa: D102
+    @property
+    def natural_frequencies_hz(self) -> tuple[float, ...]: ...  # noqa: D102
+    @property
+    def start(self) -> StartRecord: ...  # noqa: D102
+    @property
+    def solver(self) -> SolverRecord: ...  # noqa: D102
+    @property
+    def at_bound(self) -> dict[str, str]: ...  # noqa: D102
+    @property
+    def comparison(self) -> Comparison | None: ...  # noqa: D102
+
+__all__ = ["DESIGN_TITLES", "SolveRecord", "damper_line", "parameter_text", "solve_summary"]
 
 DESIGN_TITLES = {"bare": "bare track", "reference": "reference", "start": "start",
                  "tuned": "tuned"}
@@ -49,13 +75,13 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
             for r in [header, *rows]]
 
 
-def _bounds_lines(result: SolveResult) -> list[str]:
+def _bounds_lines(result: SolveRecord) -> list[str]:
     damper = result.damper
     return [f"  {parameter_text(damper, name)} ({side} bound)"
             for name, side in result.at_bound.items()]
 
 
-def solve_summary(result: SolveResult, scenarios: int) -> list[str]:
+def solve_summary(result: SolveRecord, scenarios: int) -> list[str]:
     """Return the lines ``railtune solve`` prints for ``result`` (``scenarios`` solved).
 
     The status, the objective, the tuned damper with the variables that end on

@@ -1,0 +1,140 @@
+"""The records of a solve: its objective, start and solver effort, as the solve JSON holds them.
+
+:class:`~railtune.tuning.solve.SolveResult` is made of these (and of the comparison's
+records); :data:`DAMPER_CODEC` writes and reads the dampers in them, whatever their model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from railtune.core.errors import RailtuneError
+from railtune.core.records import OMIT_EMPTY, Codec
+from railtune.model.dampers import Damper, damper_model
+
+__all__ = ["DAMPER_CODEC", "ObjectiveRecord", "SolverRecord", "StartRecord", "TermRecord"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class TermRecord:
+    """One term of a weighted-sum objective.
+
+    Attributes
+    ----------
+    weight : float
+        The term's weight (carries the units of the trade-off).
+    kind : str
+        The term's objective kind.
+    band_hz : (float, float)
+        The term's band, Hz.
+    """
+
+    weight: float
+    kind: str
+    band_hz: tuple[float, float]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectiveRecord:
+    """The objective of a solve and its value at the tuned design.
+
+    Attributes
+    ----------
+    kind : str
+        Objective kind (``"weighted-sum"`` for a weighted sum).
+    value : float
+        Value at the tuned design, aggregated over the scenarios, in ``units``.
+    units : str
+        Units of ``value``.
+    band_hz : (float, float)
+        The band, Hz (for a weighted sum the span of its terms' bands).
+    aggregate : str
+        How the scenarios are combined (``"worst"`` or ``"mean"``).
+    scenarios : int
+        How many scenarios were combined (1 in a record written before it said).
+    terms : tuple of TermRecord
+        The terms of a weighted sum; empty (and absent from the JSON) otherwise.
+    """
+
+    kind: str
+    value: float
+    units: str
+    band_hz: tuple[float, float]
+    aggregate: str
+    scenarios: int = 1
+    terms: tuple[TermRecord, ...] = field(default=(), metadata=OMIT_EMPTY)
+
+
+@dataclass(frozen=True, kw_only=True)
+class StartRecord:
+    """Where the solve started.
+
+    Attributes
+    ----------
+    source : str
+        ``"relaxation"``, ``"given"``, or ``"multistart:<name>"`` (the start of
+        the best run: ``relaxation``, ``midpoint`` or ``sample-<i>``).
+    damper : Damper
+        The starting damper.
+    objective : float
+        The objective at the start, in the objective's units.
+    """
+
+    source: str
+    damper: Damper
+    objective: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverRecord:
+    """How the solve went.
+
+    Attributes
+    ----------
+    iterations : int
+        IPOPT iterations, summed over all starts.
+    seconds : float
+        Wall time of the whole solve (relaxation included), s.
+    ipopt_status : str
+        IPOPT's own return status of the chosen run.
+    relaxation_seconds : float
+        Wall time of the convex relaxation (0 when not used), s.
+    starts : int
+        Number of starts (more than one for multistart); each is one IPOPT run,
+        or one per round of a working set.
+    nlp_build_seconds : float
+        Wall time spent building the CasADi NLPs, s.
+    working_set_rounds : int
+        For a peak on a working set of lines: the NLP solves of the chosen
+        start, the last one on a working set that no line violates (unless the
+        bound :data:`~railtune.tuning.solve.WORKING_SET_ROUNDS` was hit; the status then says
+        ``iteration-limit``); 0 otherwise.
+    working_set_lines : tuple of int
+        Lines in the working set at each of those solves, summed over the
+        scenarios; empty without a working set.
+    """
+
+    iterations: int
+    seconds: float
+    ipopt_status: str
+    relaxation_seconds: float
+    starts: int
+    nlp_build_seconds: float
+    working_set_rounds: int = 0
+    working_set_lines: tuple[int, ...] = ()
+
+
+def _damper_from_dict(data: Mapping[str, Any]) -> Damper:
+    """Return the damper that :meth:`~railtune.model.dampers.Damper.to_dict` wrote as ``data``."""
+    if not isinstance(data, Mapping) or "model" not in data:
+        raise RailtuneError(f"record: a damper needs its model, got {data!r}")
+    cls = damper_model(data["model"])
+    rest = {k: v for k, v in data.items() if k != "model"}
+    options = {k: rest.pop(k) for k in cls.option_choices() if k in rest}
+    return cls.from_values(rest, **options)
+
+
+DAMPER_CODEC = Codec(Damper, write=lambda damper: damper.to_dict(), read=_damper_from_dict)
+"""A damper in a record: its ``to_dict`` (model, options, parameters), whatever its model."""
