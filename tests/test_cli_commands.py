@@ -72,3 +72,18 @@ def test_main_prints_the_lines_writes_the_outputs_and_returns_the_status(monkeyp
     out, err = capsys.readouterr()
     assert out == f"a line\nwrote {target}\n" and target.read_text() == "x"
     assert err == "railtune: warning: did not converge\n"
+
+
+def test_the_warnings_given_before_an_error_are_printed_with_it(problems_dir, monkeypatch,
+                                                                capsys):
+    import railtune.analysis.compute as compute
+    import railtune.problemfile.plausibility as plausibility
+
+    def refuse(*args, **kwargs):
+        raise RailtuneError("cannot compute this track")
+
+    monkeypatch.setattr(plausibility, "damper_warnings", lambda problem: ["k1 looks like kN/m"])
+    monkeypatch.setattr(compute, "decay_rate", refuse)
+    assert main(["decay-rate", str(problems_dir / "paper-d595-decay-rate.toml")]) == 2
+    assert capsys.readouterr().err == ("railtune: warning: k1 looks like kN/m\n"
+                                       "railtune: error: cannot compute this track\n")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output
+from railtune.cli.common import file_output, load, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -18,7 +18,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.problemfile.errors import in_file
 
     problem, warnings = load(args.problem)
-    with in_file(problem.source):
+    with warned(warnings), in_file(problem.source):
         waves = bloch_waves(problem.track, problem.frequency)
         try:
             decay = decay_rate(problem)

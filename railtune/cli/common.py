@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import itertools
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,7 +18,7 @@ if TYPE_CHECKING:
     from railtune.tuning.problem import Problem
 
 __all__ = ["PLOT_FORMATS", "check_outputs", "damper_lines", "file_output", "load",
-           "plot_output"]
+           "plot_output", "warned"]
 
 PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff",
                 ".webp")
@@ -36,6 +37,22 @@ def load(path: str) -> tuple[Problem, tuple[str, ...]]:
 
     problem = load_problem(path)
     return problem, tuple(damper_warnings(problem))
+
+
+@contextlib.contextmanager
+def warned(warnings: tuple[str, ...]) -> Iterator[None]:
+    """Let the warnings already given travel with an error raised in the block.
+
+    They become the error's notes, which :func:`railtune.cli.main.main` prints as
+    warning lines before the error line: a units mistake the warning names is
+    often why the computation failed.
+    """
+    try:
+        yield
+    except RailtuneError as exc:
+        for warning in warnings:
+            exc.add_note(warning)
+        raise
 
 
 def damper_lines(problem: Problem) -> list[str]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output
+from railtune.cli.common import file_output, load, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -16,12 +16,12 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.problemfile.errors import in_file
 
     problem, warnings = load(args.problem)
-    measured = None
-    if args.measured:  # read first: a bad file is refused before any computing
-        from railtune.calibration.measurement import read_decay_rate
+    with warned(warnings), in_file(problem.source):
+        measured = None
+        if args.measured:  # read first: a bad file is refused before any computing
+            from railtune.calibration.measurement import read_decay_rate
 
-        measured = read_decay_rate(args.measured)
-    with in_file(problem.source):
+            measured = read_decay_rate(args.measured)
         result = decay_rate(problem)
         bare = None
         if problem.track.damper is not None:

@@ -100,7 +100,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         command = importlib.import_module(COMMANDS.lookup(args.command))
         result: CommandResult = command.run(args)
         lines = _written(result)
-    except RailtuneError as exc:
+    except RailtuneError as exc:  # its notes: the warnings given before it (cli.common.warned)
+        for note in getattr(exc, "__notes__", ()):
+            print(f"railtune: warning: {note}", file=sys.stderr)
         print(f"railtune: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as exc:  # an output path that cannot be written

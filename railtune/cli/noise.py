@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output
+from railtune.cli.common import file_output, load, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.problemfile.errors import in_file
 
     problem, warnings = load(args.problem)
-    with in_file(problem.source):
+    with warned(warnings), in_file(problem.source):
         result = rolling_noise(problem)  # refuses a problem without [noise], saying what to add
     spec = problem.noise
     if spec is None:  # rolling_noise has refused it already

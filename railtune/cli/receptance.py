@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import damper_lines, file_output, load, plot_output
+from railtune.cli.common import damper_lines, file_output, load, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -19,7 +19,7 @@ def run(args: argparse.Namespace) -> CommandResult:
 
     problem, warnings = load(args.problem)
     track = problem.track
-    with in_file(problem.source):
+    with warned(warnings), in_file(problem.source):
         result = receptance(problem, method=args.method)
         ppr = ppr_frequency(track)
         bare = receptance(track.bare(), frequency=problem.frequency, force_x=problem.force_x,

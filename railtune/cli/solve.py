@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output
+from railtune.cli.common import file_output, load, plot_output, warned
 from railtune.cli.result import EXIT_NOT_SOLVED, EXIT_OK, CommandResult
 
 __all__ = ["run"]
@@ -19,7 +19,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.tuning.solve import solve
 
     problem, notes = load(args.problem)
-    with in_file(problem.source), warnings.catch_warnings():
+    with warned(notes), in_file(problem.source), warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)  # said below, on stderr
         result = solve(problem)
     outputs = (*file_output(args.out, result.to_json),
