@@ -16,8 +16,10 @@ nav:
   - Home: index.md
   - User guide: guide.md
   - Theory: theory.md
+  - How it is checked: checks.md
   - Problem-file reference: problem-file.md
   - Benchmarks: benchmarks.md
+  - Extending railtune: extending.md
   - API reference: api.md
 markdown_extensions:
   - tables

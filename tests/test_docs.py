@@ -1,10 +1,11 @@
-"""The docs: the problem-file reference lists the whole schema; the site builds strictly."""
+"""The docs: the schema's reference, real commands, the recorded benchmark figures, strict build."""
 
 from __future__ import annotations
 
 import importlib.util
 import os
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from pathlib import Path
 import pytest
 
 import railtune
+from railtune.cli import _parser, main
 from railtune.model.dampers import DAMPER_MODELS
 from railtune.problemfile.schema import SCHEMA, Section
 
@@ -73,6 +75,84 @@ def test_api_reference_covers_the_public_names():
     public = {f"{railtune._EXPORTS[n]}.{n}" for n in railtune.__all__ if n in railtune._EXPORTS}
     assert blocks == public
     assert set(railtune.__all__) - set(railtune._EXPORTS) <= {"__version__"}
+
+
+def _blocks(text: str, language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", text, flags=re.S)
+
+
+def _pages() -> dict[str, str]:
+    pages = {p.name: p.read_text() for p in sorted(DOCS.glob("*.md"))}
+    return {"README.md": (ROOT / "README.md").read_text(), **pages}
+
+
+def test_every_command_in_the_docs_is_accepted_and_names_real_files():
+    parser = _parser()
+    seen = 0
+    for name, text in _pages().items():
+        for block in _blocks(text, "sh"):
+            written: set[str] = set()  # what an earlier line of the block writes
+            for line in block.splitlines():
+                if not line.startswith("railtune "):
+                    continue
+                argv = shlex.split(line)[1:]
+                try:
+                    args = parser.parse_args(argv)
+                except SystemExit:
+                    pytest.fail(f"{name}: the command line refuses {line!r}")
+                inputs = [a for a in argv if a.endswith(".toml") or a.startswith("problems")]
+                inputs = [a for a in inputs if a not in written and argv[argv.index(a) - 1]
+                          not in ("--out", "--plot", "--json")]
+                missing = [a for a in inputs if not (ROOT / a).exists()]
+                assert missing == [], f"{name}: {line!r} names missing {missing}"
+                written |= {argv[i + 1] for i, a in enumerate(argv) if a == "--out"}
+                assert args.command
+                seen += 1
+    assert seen >= 8
+
+
+def test_the_guide_shows_what_calibrate_prints(capsys, monkeypatch):
+    guide = (DOCS / "guide.md").read_text()
+    shown = re.search(r"The first prints\n\n```\n(.*?)```", guide, re.S).group(1)
+    monkeypatch.chdir(ROOT)
+    assert main(["calibrate", "problems/calibration/site-a.toml"]) == 0  # no file written
+
+    def timeless(text):
+        return re.sub(r"start\(s\), [\d.]+ s", "start(s), T s", text).splitlines()
+
+    expected = [line for line in timeless(shown) if not line.startswith("wrote ")]
+    assert timeless(capsys.readouterr().out) == expected
+
+
+_NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _quoted(block: str) -> list[str]:
+    """Return the numbers a block quotes: in bold, and in the body rows of its tables."""
+    rows = [line for line in block.splitlines() if line.startswith("|")][2:]
+    bold = re.findall(r"\*\*(.+?)\*\*", block, flags=re.S)
+    return _NUMBER.findall(" ".join([*bold, *rows]))
+
+
+def test_every_benchmark_figure_quoted_is_the_recorded_one():
+    page = (DOCS / "benchmarks.md").read_text()
+    results = ROOT / "benchmarks" / "results"
+    checked = 0
+    for section in re.split(r"^## ", page, flags=re.MULTILINE)[1:]:
+        source = None
+        for block in section.split("\n\n"):
+            named = re.findall(r"\(benchmarks/results/([\w.]+)\)", block)
+            if named and (source is None or "source" in block.lower()):
+                source = named[0]
+            numbers = _quoted(block)
+            if not numbers:
+                continue
+            assert source is not None, f"figures quoted without a source: {block[:80]!r}"
+            recorded = set(_NUMBER.findall((results / source).read_text()))
+            absent = sorted(set(numbers) - recorded)
+            assert absent == [], f"{source}: {absent} quoted in {block[:80]!r}"
+            checked += len(numbers)
+    assert checked > 200
 
 
 _TOOLS = ("mkdocs", "material", "mkdocstrings", "mkdocstrings_handlers.python")

@@ -1,4 +1,4 @@
-"""The README as a new user reads it: self-contained, complete, in step with the program."""
+"""The README and the user guide as a new user reads them: complete, in step with the program."""
 
 import re
 import tomllib
@@ -10,6 +10,7 @@ from railtune.cli import _parser, main
 from railtune.model.dampers import DAMPER_MODELS
 
 README = (ROOT / "README.md").read_text()
+GUIDE = (ROOT / "docs" / "guide.md").read_text()
 
 
 def _cells(line):
@@ -17,8 +18,8 @@ def _cells(line):
     return [c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
 
 
-def _table_after(header):
-    lines = README.splitlines()
+def _table_after(header, text=README):
+    lines = text.splitlines()
     start = lines.index(header)
     rows = []
     for line in lines[start:]:
@@ -36,13 +37,15 @@ def _subcommands():
 
 def test_the_paper_is_cited_by_title_and_authors_not_by_a_path():
     assert "../shared" not in README and "shared/paper" not in README
-    assert "*Rail damper\nparameters' effect on the frequency response function of the rail*" in \
-        README
-    assert "D. Fologea, T. Mazilu and I.-I. Apostol" in README
+    flat = " ".join(README.split())
+    assert "*Rail damper parameters' effect on the frequency response function of the rail*" in flat
+    assert "D. Fologea, T. Mazilu and I.-I. Apostol" in flat
 
 
-def test_the_command_table_is_one_table_with_a_row_per_command():
-    rows = _table_after("| command | does |")
+@pytest.mark.parametrize("page", ["README", "guide"])
+def test_the_command_table_is_one_table_with_a_row_per_command(page):
+    # the README's table says what each command does; the guide's gives its options and outputs
+    rows = _table_after("| command | does |", README if page == "README" else GUIDE)
     assert all(r.startswith("|") and r.rstrip().endswith("|") for r in rows)
     assert {len(_cells(r)) for r in rows} == {2}
     commands = [re.match(r"`railtune ([a-z-]+)", _cells(r)[0]).group(1) for r in rows[2:]]
@@ -82,13 +85,13 @@ def test_help_agrees_with_the_readme(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     top = " ".join(capsys.readouterr().out.split())
-    for model in DAMPER_MODELS:  # every damper model, named as the README's model table does
-        assert model in top and f'| `"{model}"` |' in README
+    for model in DAMPER_MODELS:  # every damper model, named as the guide's model table does
+        assert model in top and f'| `"{model}"` |' in GUIDE
     with pytest.raises(SystemExit):
         main(["receptance", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "{wave,dense}" in text and "'wave' (default)" in text and "O(log N)" in text
-    assert "[--method wave\\|dense]" in README and "`--method wave` (default)" in README
+    assert "[--method wave\\|dense]" in GUIDE and "`--method wave` (default)" in GUIDE
     assert "O(log N) per frequency" in README
     with pytest.raises(SystemExit):
         main(["batch", "--help"])
@@ -112,3 +115,13 @@ def test_the_quick_start_summary_is_the_one_printed(capsys, monkeypatch):
 
     expected = [line for line in timeless(shown).splitlines() if not line.startswith("wrote ")]
     assert timeless(printed).splitlines() == expected
+
+
+def test_the_quick_start_receptance_summary_is_the_one_printed(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    receptance = next(argv for argv in _quick_start_commands() if argv[1] == "receptance")
+    shown = re.search(r"draws the figure above; it prints:\n\n```\n(.*?)```", README,
+                      re.S).group(1)
+    assert main(receptance[1:receptance.index("--plot")]) == 0  # no figure written
+    expected = [line for line in shown.splitlines() if not line.startswith("wrote ")]
+    assert capsys.readouterr().out.splitlines() == expected
