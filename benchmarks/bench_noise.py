@@ -7,7 +7,7 @@ incoherent-patch contact filter, cylinder radiation ratio) at 80, 120 and 160 km
 ``Delta L_A`` is the change of the rail's A-weighted sound power level from the bare track
 (dB(A), negative: quieter).
 
-1. The paper's damper and the designs of the README's objectives table: each shipped
+1. The paper's damper and the designs of the objectives table in docs/benchmarks.md: each shipped
    ``tune-d595-<kind>`` problem (peak, band-average, band-level, decay-rate, tuned on their
    own loss-free rail over 100-2000 Hz) solved, its damper scored.
 2. The paper's damper on 120 MN/m and on 800 MN/m pads.

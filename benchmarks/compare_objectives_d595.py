@@ -1,4 +1,4 @@
-"""What each objective's optimum means on the paper's 595 mm track (the README's table).
+"""What each objective's optimum means on the paper's 595 mm track (docs/benchmarks.md).
 
 Solves the shipped single-objective problems and prints every tuned design under
 every metric, plus the PPR receptance, as a Markdown table.  (The full
