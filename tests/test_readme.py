@@ -43,4 +43,5 @@ def test_guide_python_blocks_run(monkeypatch, tmp_path):
         exec(compile(block, str(GUIDE), "exec"), namespace)
     assert namespace["result"].values.shape == (1951, 1)
     assert namespace["field"].values.shape == (400, 61)
+    assert namespace["tuned"].at_bound == {"k1": "upper"}
     assert os.path.exists(tmp_path / "r.csv") and os.path.exists(tmp_path / "noise.csv")
