@@ -124,6 +124,22 @@ def test_the_guide_shows_what_calibrate_prints(capsys, monkeypatch):
     assert timeless(capsys.readouterr().out) == expected
 
 
+def test_the_guide_shows_what_noise_prints_for_rail_sleepers_and_wheel(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    assert main(["noise", "problems/paper-d595-noise-total.toml"]) == 0
+    printed = capsys.readouterr().out
+    rows = []
+    for speed, table in re.findall(r"^(\d+) km/h .*?\n(.*?)(?=^\d+ km/h|\Z)", printed,
+                                   flags=re.S | re.M):
+        part = {line.split()[0]: line.split()[1:] for line in table.splitlines()[1:]}
+        rail, sleeper, wheel, total = (part[s] for s in ("rail", "sleeper", "wheel", "total"))
+        rows.append(f"| {speed} km/h | {rail[0]} → {rail[1]} ({rail[2]}) | {sleeper[0]} → "
+                    f"{sleeper[1]} | {wheel[0]} | **{total[0]} → {total[1]} ({total[2]})** | "
+                    f"{rail[3][:-1]} % |".replace("-", "−"))
+    guide = (DOCS / "guide.md").read_text()
+    assert len(rows) == 3 and [r for r in rows if r not in guide] == []
+
+
 _NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 
