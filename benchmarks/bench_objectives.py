@@ -378,7 +378,7 @@ def _params(spec, damper) -> str:
         return ""
     cells = []
     for v in spec.variables:
-        value = getattr(damper, v.name)
+        value = damper.values()[v.name]
         if v.name.startswith("k"):
             cells.append(f"{v.name} {value / 1e6:.2f} MN/m")
         elif v.name.startswith("m"):

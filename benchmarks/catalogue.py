@@ -73,7 +73,7 @@ def _solve(problem) -> dict:
 def started_at(problem, damper):
     """Return ``problem`` started (``start = "given"``) at ``damper``'s free parameters."""
     spec = problem.tuning
-    variables = tuple(dataclasses.replace(v, initial=float(getattr(damper, v.name)))
+    variables = tuple(dataclasses.replace(v, initial=float(damper.values()[v.name]))
                       for v in spec.variables)
     return with_start(dataclasses.replace(problem, tuning=dataclasses.replace(
         spec, variables=variables)), "given")

@@ -167,8 +167,10 @@ def damper_chains(damper: object) -> tuple[Chain, ...]:
         TwoMassDamper,
     )
 
+    values = damper.values()
+
     def link(i: int) -> tuple[float, float, float]:
-        return (getattr(damper, f"k{i}"), getattr(damper, f"eta{i}"), getattr(damper, f"m{i}"))
+        return (values[f"k{i}"], values[f"eta{i}"], values[f"m{i}"])
 
     if isinstance(damper, OneMassDamper):
         return (Chain(links=(link(1),)),)

@@ -114,7 +114,7 @@ class Optimum:
             return [f"free parameters {sorted(names)} != catalogued {sorted(self.damper)}"]
         out = []
         for v in variables:
-            got, want = float(getattr(damper, v.name)), self.damper[v.name]
+            got, want = float(damper.values()[v.name]), self.damper[v.name]
             error, tol = ((abs(math.log(got / want)), self.log_tol) if v.log
                           else (abs(got - want), self.eta_atol))
             if not error <= tol:

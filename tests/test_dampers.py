@@ -84,12 +84,12 @@ def test_every_model_is_covered_and_names_itself():
                           "three-mass-m1-on-rail", "three-mass-m3-on-rail", "parallel"}
     for name, model in DAMPER_MODELS.items():
         assert model.model == name
-        assert railtune.model.dampers.damper_model(name) is model
+        assert DAMPER_MODELS.lookup(name) is model
 
 
 def test_unknown_model_fails_at_the_registry_naming_the_registered_ones():
     with pytest.raises(railtune.RailtuneError) as err:
-        railtune.model.dampers.damper_model("four-mass")
+        DAMPER_MODELS.lookup("four-mass")
     message = str(err.value)
     assert "four-mass" in message
     assert all(repr(name) in message for name in DAMPER_MODELS)
@@ -326,15 +326,14 @@ def test_parallel_parameters_follow_the_keys():
         "m1", "m2", "k1", "k2", "eta1", "eta2")
 
 
-def test_parallel_values_round_trip_and_read_like_fields():
+def test_parallel_values_round_trip_by_name():
     d = ParallelDamper(masses=(2, 2.5, 2.664), stiffnesses=(5e6, 3e7, 1.5e8),
                        loss_factors=(0.3, 0.2, 0.25))
     assert d.masses == (2.0, 2.5, 2.664)
     assert d.parameter_names == KEYS
     assert d.values() == {"m1": 2.0, "m2": 2.5, "m3": 2.664, "k1": 5e6, "k2": 3e7, "k3": 1.5e8,
                           "eta1": 0.3, "eta2": 0.2, "eta3": 0.25}
-    assert (d.m3, d.k2, d.eta1) == (2.664, 3e7, 0.3)
-    assert not hasattr(d, "m4")
+    assert not hasattr(d, "k2")  # read by name through values(), not faked attributes
     assert ParallelDamper.from_values(d.values()) == d
     assert d.with_values(k2=4e7, m1=1.0) == ParallelDamper(
         masses=(1.0, 2.5, 2.664), stiffnesses=(5e6, 4e7, 1.5e8), loss_factors=(0.3, 0.2, 0.25))

@@ -39,7 +39,7 @@ def test_damper_stiffness(problems_dir, name):
     damper = _track(problems_dir, name).damper
     free = damper.parameter_names
     fn = symbolic.damper_stiffness_function(damper, FREQ, free)
-    got = _complex(fn, [getattr(damper, n) for n in free])[:, 0]
+    got = _complex(fn, [damper.values()[n] for n in free])[:, 0]
     np.testing.assert_allclose(got, damper.dynamic_stiffness(FREQ), rtol=1e-10)
 
 

@@ -28,9 +28,9 @@ from railtune.core.errors import RailtuneError
 from railtune.derivatives.sensitivity import infinite_squarings
 from railtune.engine.freewaves import FreeWaves
 from railtune.engine.wave import wave_receptance
-from railtune.model.dampers import Damper, TrackDamper
+from railtune.model.dampers import Damper
 from railtune.model.support import Support
-from railtune.model.track import Track
+from railtune.model.track import DynamicStiffness, Track
 
 __all__ = [
     "damper_rows",
@@ -66,7 +66,7 @@ def _support_expression(support: Support, omega: SymComplex, sym: dict) -> SymCo
     return SymComplex(0.0) + support.stiffness_expression(omega, own)
 
 
-def _damper_expression(damper: TrackDamper, omega: SymComplex, sym: dict) -> SymComplex:
+def _damper_expression(damper: DynamicStiffness, omega: SymComplex, sym: dict) -> SymComplex:
     return SymComplex(0.0) + damper.stiffness_expression(omega, sym)
 
 
@@ -131,7 +131,7 @@ def receptance_function(
         same receptance as :meth:`Track.receptance` (paper eq 36).
     """
     frequency = np.asarray(frequency, dtype=float).reshape(-1)
-    # a Damper's parameters may be free; a relaxation mix (a TrackDamper only) has none
+    # a Damper's parameters may be free; a relaxation mix (a DynamicStiffness only) has none
     damper_names = track.damper.parameter_names if isinstance(track.damper, Damper) else ()
     allowed = SUPPORT_PARAMETERS + damper_names
     p, sym = _symbols(free, allowed, ca.MX)

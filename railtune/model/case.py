@@ -8,8 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railtune.core.frozen import read_only
-from railtune.model.dampers import TrackDamper
-from railtune.model.track import Track
+from railtune.model.track import DynamicStiffness, Track
 
 __all__ = ["Case"]
 
@@ -45,7 +44,7 @@ class Case:
         object.__setattr__(self, "response_x", tuple(float(x) for x in self.response_x))
         object.__setattr__(self, "force_x", float(self.force_x))
 
-    def with_damper(self, damper: TrackDamper | None) -> Case:
+    def with_damper(self, damper: DynamicStiffness | None) -> Case:
         """Return the same case with ``damper`` (None: the bare track) at every mid-bay."""
         return dataclasses.replace(self, track=dataclasses.replace(self.track, damper=damper))
 

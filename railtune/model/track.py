@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -18,15 +19,32 @@ from railtune.core.errors import RailtuneError
 from railtune.engine import scattering
 from railtune.engine.dense import dense_receptance
 from railtune.engine.wave import Cell, wave_receptance
-from railtune.model.dampers import TrackDamper
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 
-__all__ = ["INFINITE", "Track"]
+__all__ = ["INFINITE", "DynamicStiffness", "Track"]
 
 SLEEPER, DAMPER = 0, 1  # spring kinds: index into the stiffness list
 INFINITE = "infinite"  # Track.sleepers of the infinite periodic track
 INFINITE_REACH = 1000.0  # m: positions on the infinite track lie within this of x = 0
+
+
+@runtime_checkable
+class DynamicStiffness(Protocol):
+    """What the track needs of what it carries at the mid-bays: its dynamic stiffness.
+
+    Not a damper contract (that is :class:`~railtune.model.dampers.Damper`, which
+    satisfies this): the track only solves with a point spring, so the convex
+    relaxation's mix of absorbers and its stacked stiffness tables ride on it too.
+    """
+
+    def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
+        """Return the stiffness at ``frequency`` (Hz), complex N/m."""
+        ...
+
+    def stiffness_expression(self, omega: Any, values: dict[str, Any]) -> Any:
+        """Return the stiffness at ``omega`` (rad/s) with parameters taken from ``values``."""
+        ...
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,7 +63,7 @@ class Track:
         Number of supports N (>= 2), or ``"infinite"`` for the infinite
         periodic track (sleepers at x = k d for every integer k, a damper in
         every bay), solved exactly by its periodic tail.
-    damper : TrackDamper or None
+    damper : DynamicStiffness or None
         The damper at every mid-bay, or None for the bare track.
     """
 
@@ -53,7 +71,7 @@ class Track:
     support: Support
     spacing: float = quantity_field("sleeper_spacing")
     sleepers: int | str
-    damper: TrackDamper | None = None
+    damper: DynamicStiffness | None = None
 
     def __post_init__(self) -> None:
         check_fields(self)  # the spacing against its row of core.checks.QUANTITIES
@@ -67,7 +85,7 @@ class Track:
             raise RailtuneError(f"Track.sleepers must be >= 2, got {self.sleepers!r}")
         else:
             object.__setattr__(self, "sleepers", int(self.sleepers))
-        if self.damper is not None and not isinstance(self.damper, TrackDamper):
+        if self.damper is not None and not isinstance(self.damper, DynamicStiffness):
             raise RailtuneError(
                 f"Track.damper must provide dynamic_stiffness(), got {self.damper!r}"
             )

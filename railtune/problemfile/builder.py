@@ -52,6 +52,7 @@ from railtune.problemfile.schema import (
     TRACK_SECTIONS,
     TUNING_SECTIONS,
     damper_keys,
+    damper_model_key,
 )
 from railtune.problemfile.tuning import tuning_spec
 from railtune.tuning.problem import Problem
@@ -118,10 +119,10 @@ def _damper(reader: Reader, data: Mapping, name: str = "damper"
     raw = data[name]
     if not isinstance(raw, dict):
         raise reader.fail(section.title, raw, "must be a table ([section] in TOML)")
-    model_key = section.lookup("model")
+    model_key = damper_model_key()
     if "model" not in raw:
         raise reader.missing(f"[{name}] model", " or ".join(repr(m) for m in model_key.choices))
-    cls = DAMPER_MODELS[reader.value(f"[{name}] model", model_key, raw["model"])]
+    cls = DAMPER_MODELS.lookup(reader.value(f"[{name}] model", model_key, raw["model"]))
     try:
         keys = damper_keys(cls, tuple(raw))
     except RailtuneError as exc:

@@ -60,6 +60,7 @@ __all__ = [
     "Key",
     "Section",
     "damper_keys",
+    "damper_model_key",
 ]
 
 KEY_KINDS = {
@@ -231,7 +232,7 @@ def damper_keys(model: type[Damper], present: Collection[str]) -> tuple[Key, ...
     ``model``, the model's options and its parameters, each a design-variable
     candidate with the quantity (unit, sign, plausible range) the model gives it.
     """
-    keys = [_MODEL_KEY]
+    keys = [damper_model_key()]
     for name, (choices, default) in model.option_choices().items():
         keys.append(Key(name, "choice", required=False, default=default, choices=choices))
     for name in model.parameters_for(present):
@@ -255,8 +256,17 @@ def _contact_filter_keys() -> tuple[Key, ...]:
     return tuple(keys.values())
 
 
-_MODEL_KEY = Key("model", "choice", choices=tuple(DAMPER_MODELS),
-                 description="the damper model, a key of the damper registry")
+def damper_model_key() -> Key:
+    """Return the ``model`` key of ``[damper]``: one of the models registered now.
+
+    Read from the registry at each call, so that a model registered after this module
+    is imported (a plug-in, a test) is a valid ``model`` too.
+    """
+    return Key("model", "choice", choices=tuple(DAMPER_MODELS),
+               description="the damper model, a key of the damper registry")
+
+
+_MODEL_KEY = damper_model_key()
 
 TOP_LEVEL = Section("", (
     Key("name", "string", description="the problem's name; outputs are named after it"),

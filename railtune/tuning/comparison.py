@@ -159,8 +159,9 @@ def at_bound(spec: TuningSpec, damper: Damper) -> dict[str, str]:
     Maps each such variable to ``"lower"`` or ``"upper"``; empty when none is.
     """
     out = {}
+    values = damper.values()
     for v in spec.variables:
-        value = getattr(damper, v.name)
+        value = values[v.name]
         for side, bound in (("lower", v.lower), ("upper", v.upper)):
             scale = abs(bound) if v.log else v.upper - v.lower
             if abs(value - bound) <= AT_BOUND_RTOL * scale:

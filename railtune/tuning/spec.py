@@ -22,7 +22,8 @@ from railtune.core import backend as bk
 from railtune.core.checks import check_fields, quantity_field
 from railtune.core.errors import RailtuneError, TrackTooShortError
 from railtune.model.case import Case
-from railtune.model.dampers import Damper, TrackDamper
+from railtune.model.dampers import Damper
+from railtune.model.track import DynamicStiffness
 from railtune.tuning.objectives import BandPower, Criterion, Objective, WeightedSum, objective
 
 if TYPE_CHECKING:  # the noise model loads with the first noise calculation only
@@ -282,7 +283,8 @@ class TuningSpec:
 
     def scaled(self, damper: Damper) -> np.ndarray:
         """Return the scaled variables of ``damper``, clipped into [0, 1]."""
-        return np.clip([v.to_scaled(getattr(damper, v.name)) for v in self.variables], 0, 1)
+        values = damper.values()
+        return np.clip([v.to_scaled(values[v.name]) for v in self.variables], 0, 1)
 
     def midpoint(self) -> Damper:
         """Return the damper at the middle of every variable's range."""
@@ -295,7 +297,7 @@ class TuningSpec:
 
     # -- numeric evaluation (numpy engine) -------------------------------------------------
 
-    def scenario_receptance(self, scenario: Scenario, damper: TrackDamper | None,
+    def scenario_receptance(self, scenario: Scenario, damper: DynamicStiffness | None,
                             kind: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Return the band's lines (Hz) and the receptances (m/N) an objective reads.
 
@@ -328,7 +330,7 @@ class TuningSpec:
                 f"evaluate or relax one of its terms")
         return criterion
 
-    def _receptance(self, scenario: Scenario, damper: TrackDamper | None, objective: Objective
+    def _receptance(self, scenario: Scenario, damper: DynamicStiffness | None, objective: Objective
                     ) -> tuple[np.ndarray, np.ndarray]:
         case = scenario.case
         track = dataclasses.replace(case.track, damper=damper)
@@ -341,7 +343,7 @@ class TuningSpec:
                 f"last sleeper at {track.length:g} m; add sleepers")
         return f, track.receptance(f, case.force_x, response)
 
-    def _samples(self, scenario: Scenario, damper: TrackDamper | None, criterion: Criterion,
+    def _samples(self, scenario: Scenario, damper: DynamicStiffness | None, criterion: Criterion,
                  runs: dict | None = None, given: Mapping[bytes, np.ndarray] | None = None
                  ) -> dict[Objective, BandPower]:
         """Return ``|alpha|^2`` of ``damper`` on ``scenario`` for each objective read.
@@ -368,13 +370,13 @@ class TuningSpec:
                                   noise=scenario.noise)
         return out
 
-    def scenario_value(self, scenario: Scenario, damper: TrackDamper | None,
+    def scenario_value(self, scenario: Scenario, damper: DynamicStiffness | None,
                        kind: str | None = None) -> float:
         """Return the objective value of ``damper`` on one scenario (objective units)."""
         criterion = self._objective(kind)
         return float(criterion.measure(self._samples(scenario, damper, criterion)))
 
-    def value(self, damper: TrackDamper | None, kind: str | None = None,
+    def value(self, damper: DynamicStiffness | None, kind: str | None = None,
               aggregate: str | None = None) -> float:
         """Return the objective of ``damper`` aggregated over the scenarios.
 
@@ -387,7 +389,7 @@ class TuningSpec:
         values = [self.scenario_value(s, damper, kind) for s in self.scenarios]
         return criterion.aggregate(values, aggregate or self.aggregate)
 
-    def kind_values(self, damper: TrackDamper | None, kinds: Sequence[str],
+    def kind_values(self, damper: DynamicStiffness | None, kinds: Sequence[str],
                     aggregate: str | None = None,
                     known: Mapping[int, Mapping[bytes, np.ndarray]] | None = None
                     ) -> dict[str, float | None]:
@@ -418,7 +420,7 @@ class TuningSpec:
         return {kind: None if values is None else criteria[kind].aggregate(
                     values, aggregate or self.aggregate) for kind, values in per.items()}
 
-    def merit(self, damper: TrackDamper | None, kind: str | None = None) -> float:
+    def merit(self, damper: DynamicStiffness | None, kind: str | None = None) -> float:
         """Return the value to minimise: the objective, negated where it is maximised."""
         return self._objective(kind).merit(self.value(damper, kind))
 
@@ -430,8 +432,9 @@ class TuningSpec:
 
     def feasible(self, damper: Damper) -> bool:
         """Return True if ``damper`` is inside the bounds and satisfies the constraints."""
+        values = damper.values()
         for v in self.variables:
-            value = getattr(damper, v.name)
+            value = values[v.name]
             if not v.lower * (1 - 1e-9) <= value <= v.upper * (1 + 1e-9):
                 return False
         return not self.constraints.violations(damper)

@@ -34,7 +34,7 @@ def damper_line(damper: Damper) -> str:
 
 def parameter_text(damper: Damper, name: str) -> str:
     """Return ``name = value unit`` of one parameter of ``damper``, e.g. ``k1 = 120 MN/m``."""
-    return f"{name} = {show(getattr(damper, name), _unit(damper, name))}"
+    return f"{name} = {show(damper.values()[name], _unit(damper, name))}"
 
 
 def _unit(damper: Damper, name: str) -> str:
