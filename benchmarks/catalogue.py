@@ -117,7 +117,7 @@ def spread(spec, runs: dict[str, dict], rtol: float) -> tuple[float, float]:
         if run is None or abs(run["value"] - solve["value"]) > rtol * abs(solve["value"]):
             continue
         for v in spec.variables:
-            a, b = getattr(run["damper"], v.name), getattr(solve["damper"], v.name)
+            a, b = run["damper"].values()[v.name], solve["damper"].values()[v.name]
             (logs if v.log else etas).append(abs(math.log(a / b)) if v.log else abs(a - b))
     return max(logs), max(etas)
 
@@ -200,7 +200,7 @@ def row_text(optima, problem, runs: dict[str, dict], gaps: dict[str, float], old
                f"{_figure(runs[second]['value'])} (gap {gaps[second]:+.1e}). "
                f"Other gaps: {others}.")
     lines = textwrap.wrap(comment, 100, initial_indent="    # ", subsequent_indent="    # ")
-    items = [f'"{n}": {_figure(getattr(solve["damper"], n))}' for n in spec.names]
+    items = [f'"{n}": {_figure(solve["damper"].values()[n])}' for n in spec.names]
     lines.append(f'    Optimum(problem="{problem.name}", status="{solve["status"]}",')
     lines.append(f'            value={_figure(solve["value"], 12)}, '
                  f'units="{spec.objective.units}",')

@@ -117,7 +117,7 @@ def test_relaxation_is_feasible_passive_and_convex(results, name):
     base = spec.scenarios[0].case.track.damper
     for key, value in base.values().items():
         if key not in spec.names:
-            assert getattr(result.damper, key) == value
+            assert result.damper.values()[key] == value
 
 
 @pytest.mark.parametrize("name", MUST_BEAT_MIDPOINT)

@@ -57,8 +57,7 @@ def test_receptance(problems_dir, name, free):
     x0 = track.centre_mid_bay
     response = [x0, track.centre_sleeper, 0.9, track.length]
     values = {**(track.damper.values() if track.damper else {}),
-              **{f.name: getattr(track.support, f.name)
-                 for f in dataclasses.fields(track.support)}}
+              **track.support.values()}
     fn = symbolic.receptance_function(track, FREQ, x0, response, free)
     got = _complex(fn, [values[n] for n in free])
     np.testing.assert_allclose(got, track.receptance(FREQ, x0, response), rtol=1e-10)

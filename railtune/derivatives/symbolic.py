@@ -16,7 +16,6 @@ springs.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -43,7 +42,7 @@ __all__ = [
     "symbolic_receptance",
 ]
 
-SUPPORT_PARAMETERS = tuple(f.name for f in dataclasses.fields(Support))
+SUPPORT_PARAMETERS = Support.parameters
 
 
 def _omega(frequency: np.ndarray) -> SymComplex:

@@ -266,6 +266,8 @@ class TuningNlp:
             constraints.append(damper.total_mass_expression(values) / c.total_mass_max)
             lower.append(np.array([-np.inf]))
             upper.append(np.array([1.0]))
+        if c.natural_frequency_low is None and c.natural_frequency_high is None:
+            return  # a model need not have its natural frequencies in closed form
         freqs = damper.natural_frequency_expressions(values)
         for bounds, value in ((c.natural_frequency_low, freqs[0]),
                               (c.natural_frequency_high, freqs[-1])):

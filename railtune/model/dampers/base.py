@@ -119,8 +119,8 @@ class Damper(ABC):
       :class:`Spring` s, a tree hanging from the rail;
     * :meth:`from_natural_frequencies` (class method): the dampers with given
       blocked-rail natural frequencies;
-    * :meth:`natural_frequency_expressions`: those frequencies in closed form,
-      for floats and CasADi symbols (the NLP's frequency constraints);
+    * :meth:`natural_frequency_expressions` (needed only for natural-frequency
+      constraints): those frequencies in closed form, for floats and CasADi symbols;
 
     and, if its fields are not named after its parameters, :meth:`values`,
     :meth:`with_values`, :meth:`from_values` and :attr:`parameter_names` (the
@@ -229,7 +229,8 @@ class Damper(ABC):
     @classmethod
     def from_values(cls, values: Mapping[str, float], **options: str) -> Damper:
         """Return the damper with parameters ``values`` (SI) and ``options`` (e.g. mounting)."""
-        return cls(**values, **options)
+        fields: dict[str, Any] = {**values, **options}  # numbers and strings
+        return cls(**fields)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -246,7 +247,8 @@ class Damper(ABC):
         if unknown:
             raise RailtuneError(f"a {self.model} damper has no parameter(s) {sorted(unknown)}; "
                                 f"its parameters are {', '.join(self.parameter_names)}")
-        return dataclasses.replace(self, **values)
+        fields: dict[str, Any] = dict(values)
+        return dataclasses.replace(self, **fields)
 
     def options(self) -> dict[str, str]:
         """Return the model's non-numeric settings by name (e.g. the mounting)."""

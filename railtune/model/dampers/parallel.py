@@ -149,7 +149,7 @@ class ParallelDamper(Damper):
         return cls(**cls._absorbers(values, len(names) // 3))
 
     @staticmethod
-    def _absorbers(values: Mapping[str, float], n: int) -> dict[str, tuple[float, ...]]:
+    def _absorbers(values: Mapping[str, float], n: int) -> dict[str, Any]:
         """Return the fields ``masses``, ``stiffnesses``, ``loss_factors`` from ``values``."""
         return {"masses": tuple(values[f"m{i}"] for i in range(1, n + 1)),
                 "stiffnesses": tuple(values[f"k{i}"] for i in range(1, n + 1)),

@@ -123,10 +123,11 @@ class ThreeMassDamper(Damper):
         out = []
         for ks in chain3_stiffnesses(m_a, m_b, m_c, (lam1, lam2, lam3)):
             try:
-                out.append(cls(**{m: masses[m] for m, _, _ in chain},
-                               **{e: loss_factors[e] for _, _, e in chain},
-                               **{k: x for (_, k, _), x in zip(chain, ks, strict=True)},
-                               mounting=mounting))
+                fields: dict[str, Any] = {
+                    **{m: masses[m] for m, _, _ in chain},
+                    **{e: loss_factors[e] for _, _, e in chain},
+                    **{k: x for (_, k, _), x in zip(chain, ks, strict=True)}}
+                out.append(cls(**fields, mounting=mounting))
             except RailtuneError:  # a stiffness outside the plausible range: not a damper
                 continue
         if not out:

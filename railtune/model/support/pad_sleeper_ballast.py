@@ -1,17 +1,16 @@
-"""The discrete support under each sleeper: pad - half-sleeper mass - ballast."""
+"""The support ``pad-sleeper-ballast``: rail pad - half-sleeper mass - ballast (paper eq 25)."""
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from railtune.core.checks import check_fields, quantity_field
-from railtune.core.complexmath import complex_stiffness
 from railtune.core.errors import RailtuneError
+from railtune.model.materials import CONSTANT_LOSS, Material
 
 __all__ = ["Support", "sleeper_transmissibility", "support_stiffness"]
 
@@ -79,6 +78,9 @@ class Support:
         Ballast stiffness under the half sleeper k_b, N/m.
     ballast_loss_factor : float
         Ballast loss factor eta_b.
+    pad_material, ballast_material : Material
+        What makes the pad's and the ballast's stiffness and loss factor a complex
+        stiffness (constant loss: ``k (1 + i eta)``, eq 16).
     """
 
     pad_stiffness: float = quantity_field("support_stiffness")
@@ -86,14 +88,21 @@ class Support:
     sleeper_mass: float = quantity_field("sleeper_mass")
     ballast_stiffness: float = quantity_field("support_stiffness")
     ballast_loss_factor: float = quantity_field("loss_factor")
+    pad_material: Material = CONSTANT_LOSS
+    ballast_material: Material = CONSTANT_LOSS
+
+    model: ClassVar[str] = "pad-sleeper-ballast"
+    parameters: ClassVar[tuple[str, ...]] = ("pad_stiffness", "pad_loss_factor", "sleeper_mass",
+                                             "ballast_stiffness", "ballast_loss_factor")
+    """The numeric parameters (the fields but the materials), in order."""
 
     def __post_init__(self) -> None:
         check_fields(self)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
-        """The support's parameter names (its fields), in order."""
-        return tuple(f.name for f in dataclasses.fields(self))
+        """The support's parameter names, in order: :attr:`parameters`."""
+        return self.parameters
 
     def values(self) -> dict[str, float]:
         """Return the parameters by name (SI units)."""
@@ -118,12 +127,15 @@ class Support:
             raise RailtuneError(f"a Support has no parameter(s) {sorted(unknown)}; its "
                                 f"parameters are {', '.join(self.parameter_names)}")
         v = {**self.values(), **values}
-        return support_stiffness(
-            omega,
-            complex_stiffness(v["pad_stiffness"], v["pad_loss_factor"]),
-            v["sleeper_mass"],
-            complex_stiffness(v["ballast_stiffness"], v["ballast_loss_factor"]),
-        )
+        pad, ballast = self._complex_stiffnesses(omega, v)
+        return support_stiffness(omega, pad, v["sleeper_mass"], ballast)
+
+    def _complex_stiffnesses(self, omega: Any, v: Mapping[str, Any]) -> tuple[Any, Any]:
+        """Return the pad's and the ballast's complex stiffness (N/m) from their materials."""
+        return (self.pad_material.complex_stiffness(v["pad_stiffness"], v["pad_loss_factor"],
+                                                    omega),
+                self.ballast_material.complex_stiffness(v["ballast_stiffness"],
+                                                        v["ballast_loss_factor"], omega))
 
     def dynamic_stiffness(self, frequency: np.ndarray) -> np.ndarray:
         """Return k_t at ``frequency`` (Hz) as a complex array, N/m (eq 25)."""
@@ -133,6 +145,5 @@ class Support:
     def sleeper_transmissibility(self, frequency: np.ndarray) -> np.ndarray:
         """Return ``u_s / u_r`` at ``frequency`` (Hz), complex: :func:`sleeper_transmissibility`."""
         omega = 2 * np.pi * np.asarray(frequency, dtype=float)
-        return sleeper_transmissibility(
-            omega, complex_stiffness(self.pad_stiffness, self.pad_loss_factor),
-            self.sleeper_mass, complex_stiffness(self.ballast_stiffness, self.ballast_loss_factor))
+        pad, ballast = self._complex_stiffnesses(omega, self.values())
+        return sleeper_transmissibility(omega, pad, self.sleeper_mass, ballast)
