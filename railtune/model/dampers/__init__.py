@@ -26,7 +26,14 @@ A new model is one module with a ``Damper`` subclass and one :data:`DAMPER_MODEL
 from __future__ import annotations
 
 from railtune.core.registry import Registry
-from railtune.model.dampers.base import RAIL, Damper, Mounting, Spring, chain_stiffness
+from railtune.model.dampers.base import (
+    RAIL,
+    Damper,
+    MountedDamper,
+    Mounting,
+    Spring,
+    chain_stiffness,
+)
 from railtune.model.dampers.one_mass import OneMassDamper
 from railtune.model.dampers.paper import paper_eq37_natural_frequencies, paper_eq39_stiffnesses
 from railtune.model.dampers.parallel import ParallelDamper
@@ -37,6 +44,7 @@ __all__ = [
     "DAMPER_MODELS",
     "RAIL",
     "Damper",
+    "MountedDamper",
     "Mounting",
     "OneMassDamper",
     "ParallelDamper",

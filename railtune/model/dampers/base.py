@@ -22,7 +22,9 @@ from railtune.core.checks import check_quantity
 from railtune.core.errors import RailtuneError
 from railtune.model.materials import CONSTANT_LOSS, Material
 
-__all__ = ["RAIL", "Damper", "Mounting", "Spring", "chain_stiffness", "check_mounting"]
+__all__ = [
+    "RAIL", "Damper", "MountedDamper", "Mounting", "Spring", "chain_stiffness", "check_mounting",
+]
 
 
 RAIL = -1
@@ -399,3 +401,30 @@ class Damper(ABC):
         return (np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi), modal_mass,
                 (etas @ energy) / energy.sum(axis=0))
 
+
+@dataclass(frozen=True, kw_only=True)
+class MountedDamper(Damper):
+    """A chain damper that hangs on the rail by either of its end masses.
+
+    A subclass names the two ends it accepts in ``mountings`` (class variable); the
+    mounting is the model's one option, ``mounting = "m1-on-rail"`` and so on.
+    """
+
+    mounting: Mounting = Mounting.M1_ON_RAIL
+    """Which end mass hangs on the rail (default ``M1_ON_RAIL``)."""
+
+    mountings: ClassVar[tuple[Mounting, ...]]
+
+    def __post_init__(self) -> None:
+        mounting = check_mounting(self.model, self.mountings, self.mounting)
+        object.__setattr__(self, "mounting", mounting)
+        self._check()
+
+    def options(self) -> dict[str, str]:
+        """Return the mounting."""
+        return {"mounting": self.mounting.value}
+
+    @classmethod
+    def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
+        """Return the mounting's values and default."""
+        return {"mounting": (tuple(m.value for m in cls.mountings), Mounting.M1_ON_RAIL.value)}

@@ -10,14 +10,14 @@ from typing import Any, ClassVar
 from railtune.core import backend as bk
 from railtune.core.checks import check_positive
 from railtune.core.errors import RailtuneError
-from railtune.model.dampers.base import RAIL, Damper, Mounting, Spring, check_mounting
+from railtune.model.dampers.base import RAIL, MountedDamper, Mounting, Spring, check_mounting
 from railtune.model.dampers.chain3 import chain3_eigenvalues, chain3_stiffnesses
 
 __all__ = ["ThreeMassDamper"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class ThreeMassDamper(Damper):
+class ThreeMassDamper(MountedDamper):
     """Three-mass chain damper: rail - k1 - m1 - k2 - m2 - k3 - m3, or reversed.
 
     Attributes
@@ -43,29 +43,14 @@ class ThreeMassDamper(Damper):
     eta1: float
     eta2: float
     eta3: float
-    mounting: Mounting = Mounting.M1_ON_RAIL
 
     model: ClassVar[str] = "three-mass"
     mountings: ClassVar[tuple[Mounting, ...]] = (Mounting.M1_ON_RAIL, Mounting.M3_ON_RAIL)
-
-    def __post_init__(self) -> None:
-        mounting = check_mounting(self.model, self.mountings, self.mounting)
-        object.__setattr__(self, "mounting", mounting)
-        self._check()
 
     @classmethod
     def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
         """Return ``m1, m2, m3, k1, k2, k3, eta1, eta2, eta3``."""
         return ("m1", "m2", "m3", "k1", "k2", "k3", "eta1", "eta2", "eta3")
-
-    def options(self) -> dict[str, str]:
-        """Return the mounting."""
-        return {"mounting": self.mounting.value}
-
-    @classmethod
-    def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
-        """Return the mounting's values and default."""
-        return {"mounting": (tuple(m.value for m in cls.mountings), Mounting.M1_ON_RAIL.value)}
 
     @staticmethod
     def _chain(mounting: Mounting) -> tuple[tuple[str, str, str], ...]:

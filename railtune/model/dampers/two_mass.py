@@ -10,13 +10,13 @@ from typing import Any, ClassVar
 from railtune.core import backend as bk
 from railtune.core.checks import check_positive
 from railtune.core.errors import RailtuneError
-from railtune.model.dampers.base import RAIL, Damper, Mounting, Spring, check_mounting
+from railtune.model.dampers.base import RAIL, MountedDamper, Mounting, Spring, check_mounting
 
 __all__ = ["TwoMassDamper", "two_mass_min_ratio"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class TwoMassDamper(Damper):
+class TwoMassDamper(MountedDamper):
     """Two-mass rail damper (the pair on both sides of the web counts as one).
 
     Attributes
@@ -38,29 +38,14 @@ class TwoMassDamper(Damper):
     k2: float
     eta1: float
     eta2: float
-    mounting: Mounting = Mounting.M1_ON_RAIL
 
     model: ClassVar[str] = "two-mass"
     mountings: ClassVar[tuple[Mounting, ...]] = (Mounting.M1_ON_RAIL, Mounting.M2_ON_RAIL)
-
-    def __post_init__(self) -> None:
-        mounting = check_mounting(self.model, self.mountings, self.mounting)
-        object.__setattr__(self, "mounting", mounting)
-        self._check()
 
     @classmethod
     def parameters_for(cls, keys: Collection[str] | None = None) -> tuple[str, ...]:
         """Return ``m1, m2, k1, k2, eta1, eta2``."""
         return ("m1", "m2", "k1", "k2", "eta1", "eta2")
-
-    def options(self) -> dict[str, str]:
-        """Return the mounting."""
-        return {"mounting": self.mounting.value}
-
-    @classmethod
-    def option_choices(cls) -> dict[str, tuple[tuple[str, ...], str]]:
-        """Return the mounting's values and default."""
-        return {"mounting": (tuple(m.value for m in cls.mountings), Mounting.M1_ON_RAIL.value)}
 
     def layout(self) -> tuple[tuple[str, ...], tuple[Spring, ...]]:
         """Rail - k1 - m1 - k2 - m2, or for ``M2_ON_RAIL`` rail - k2 - m2 - k1 - m1."""
