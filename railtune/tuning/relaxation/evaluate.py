@@ -59,7 +59,8 @@ def stiffness_table(dampers: list, frequency: np.ndarray) -> np.ndarray:
     """
     frequency = np.asarray(frequency, dtype=float)
     base = dampers[0]
-    if not all(type(d) is type(base) and d.options() == base.options() for d in dampers):
+    if not all(type(d) is type(base) and d.options() == base.options()
+               and d.material == base.material for d in dampers):
         return np.array([d.dynamic_stiffness(frequency) for d in dampers])
     values = [d.values() for d in dampers]
     columns = {name: np.array([v[name] for v in values])[:, None] for name in values[0]}
