@@ -12,7 +12,7 @@ from typing import Any
 
 from railtune.core.errors import RailtuneError
 from railtune.core.records import OMIT_EMPTY, Codec
-from railtune.model.dampers import Damper, damper_model
+from railtune.model.dampers import DAMPER_MODELS, Damper
 
 __all__ = ["DAMPER_CODEC", "ObjectiveRecord", "SolverRecord", "StartRecord", "TermRecord"]
 
@@ -130,7 +130,7 @@ def _damper_from_dict(data: Mapping[str, Any]) -> Damper:
     """Return the damper that :meth:`~railtune.model.dampers.Damper.to_dict` wrote as ``data``."""
     if not isinstance(data, Mapping) or "model" not in data:
         raise RailtuneError(f"record: a damper needs its model, got {data!r}")
-    cls = damper_model(data["model"])
+    cls = DAMPER_MODELS.lookup(data["model"])
     rest = {k: v for k, v in data.items() if k != "model"}
     options = {k: rest.pop(k) for k in cls.option_choices() if k in rest}
     return cls.from_values(rest, **options)
