@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 import railtune
-from railtune.cli import _parser, main
+from railtune.cli import main
+from railtune.cli.parser import build_parser as _parser
 from railtune.model.dampers import DAMPER_MODELS
 from railtune.problemfile.schema import SCHEMA, Section
 
