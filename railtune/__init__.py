@@ -57,7 +57,7 @@ _EXPORTS: dict[str, str] = {
     "NoiseResult": "railtune.analysis.noise.result",
     "NoiseSpec": "railtune.analysis.noise.model",
     "rolling_noise": "railtune.analysis.noise.model",
-    "Problem": "railtune.tuning.problem",
+    "Problem": "railtune.problem",
     "SolveResult": "railtune.tuning.solve",
     "solve": "railtune.tuning.solve",
     "Status": "railtune.tuning.status",
@@ -152,8 +152,8 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from railtune.model.rail import BeamTheory, Rail
     from railtune.model.support import Support
     from railtune.model.track import Track
+    from railtune.problem import Problem
     from railtune.problemfile.builder import build_problem, load_problem
     from railtune.problemfile.calibration import CalibrationResult, calibrate
-    from railtune.tuning.problem import Problem
     from railtune.tuning.solve import SolveResult, solve
     from railtune.tuning.status import Status

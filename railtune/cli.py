@@ -38,7 +38,7 @@ from railtune.tuning.status import SUCCEEDED
 
 if TYPE_CHECKING:
     from railtune.analysis.noise.result import NoiseResult
-    from railtune.tuning.problem import Problem
+    from railtune.problem import Problem
 
 __all__ = ["BLAS_THREAD_VARIABLES", "main"]
 
@@ -596,6 +596,8 @@ def _calibrate(args: argparse.Namespace) -> str:
 def _measurement_notes(problem: Problem) -> tuple[str, ...]:
     """Return the notes of the problem's measurements (rows ignored, datasets skipped)."""
     spec = problem.calibration
+    if spec is None:
+        return ()
     return tuple(n for m in (spec.decay_rate, spec.receptance) if m is not None
                  for n in m.notes)
 

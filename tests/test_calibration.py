@@ -77,7 +77,7 @@ def test_exact_data_are_fitted_back_to_a_thousandth(tmp_path, problems_dir):
     assert max(result.fit.rms_db.values()) < 1e-3  # dB
     support = result.problem.track.support
     assert support.pad_stiffness == pytest.approx(TRUE["pad_stiffness"], rel=1e-3)
-    assert result.problem.calibration is None and "measurement" not in result.problem.data
+    assert result.problem.calibration is None
 
 
 @pytest.mark.parametrize("receptance", [False, True], ids=["decay-rate", "with-receptance"])

@@ -1,4 +1,4 @@
-"""Building a :class:`~railtune.tuning.problem.Problem` from a problem file (TOML).
+"""Building a :class:`~railtune.problem.Problem` from a problem file (TOML).
 
 A problem file names the rail, the support, an optional damper, the excitation
 and the frequency grid, and for a tuning problem the objective, constraints,
@@ -44,6 +44,7 @@ from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
+from railtune.problem import Problem
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,
@@ -54,7 +55,6 @@ from railtune.problemfile.schema import (
     damper_keys,
 )
 from railtune.problemfile.tuning import tuning_spec
-from railtune.tuning.problem import Problem
 from railtune.tuning.spec import DesignVariable, SolverOptions
 
 if TYPE_CHECKING:  # the calibration loads with a [measurement] section only
@@ -392,7 +392,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
     case = Case(track=track, force_x=force_x, response_x=response_x, frequency=frequency,
                 force_at=force_at)
     problem = Problem(name=top["name"], description=top["description"], case=case,
-                      source=source, data=data)
+                      source=source)
     if tuning_sections is None:
         return problem
     if "noise" in data:

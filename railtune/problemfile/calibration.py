@@ -3,13 +3,14 @@
 :func:`calibrate` runs the fit (:func:`railtune.calibration.fit.fit`) and rebuilds
 the problem with the fitted values in place of the ``[support]`` ranges and without
 the ``[measurement]``, so that ``CalibrationResult.problem`` (and the file
-:meth:`CalibrationResult.fitted_toml` writes) is the measured track, ready for
-``railtune solve`` when its ``[damper]`` has design variables.
+:meth:`CalibrationResult.fitted_toml` writes from it, :mod:`railtune.problemfile.dump`)
+is the measured track, ready for ``railtune solve`` when its ``[damper]`` has design
+variables.  A problem built in Python calibrates as one loaded from a file.
 """
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 import json
 import os
 from collections.abc import Mapping
@@ -21,29 +22,44 @@ import numpy as np
 
 from railtune.calibration.fit import Fit, fit
 from railtune.core.display import field_units
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import ProblemFileError
 from railtune.core.files import write_text_atomic
+from railtune.model.case import Case
 from railtune.model.support import Support
+from railtune.problem import Problem
 from railtune.problemfile.builder import build_problem
-from railtune.tuning.problem import Problem
+from railtune.problemfile.dump import dump_problem, problem_tables
+from railtune.problemfile.errors import in_file
 from railtune.tuning.status import SUCCESS
 
-__all__ = ["CalibrationResult", "calibrate", "fitted_data"]
+__all__ = ["CalibrationResult", "calibrate", "fitted_problem"]
 
 UNITS = field_units(Support)
 """SI unit of each [support] parameter a calibration can fit, from the plausibility table."""
 
 
-def fitted_data(problem: Problem, values: Mapping[str, float]) -> dict:
-    """Return the problem file's tables with ``values`` in place of the ``[support]`` ranges.
+def fitted_problem(problem: Problem, values: Mapping[str, float]) -> Problem:
+    """Return ``problem`` with the support ``values`` in place of its ranges, no calibration.
 
-    The ``[measurement]`` is dropped (the file now describes the fitted track);
-    every other section is kept as given.
+    A scenario that shares the base case's value of a fitted parameter gets the fitted
+    value too, as a file's scenarios do (they override only what they name).  The
+    scenarios' noise constants are not recomputed: :func:`calibrate` rebuilds the
+    problem from its tables.
     """
-    data = copy.deepcopy(dict(problem.data))
-    data.pop("measurement", None)
-    data["support"] = {**data["support"], **{k: float(v) for k, v in values.items()}}
-    return data
+    before = problem.case.track.support
+
+    def fit(case: Case) -> Case:
+        support = case.track.support
+        new = {k: float(v) for k, v in values.items()
+               if getattr(support, k) == getattr(before, k)}
+        track = dataclasses.replace(case.track, support=dataclasses.replace(support, **new))
+        return dataclasses.replace(case, track=track)
+
+    tuning = problem.tuning
+    if tuning is not None:
+        tuning = dataclasses.replace(tuning, scenarios=tuple(
+            dataclasses.replace(s, case=fit(s.case)) for s in tuning.scenarios))
+    return dataclasses.replace(problem, case=fit(problem.case), tuning=tuning, calibration=None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,16 +125,6 @@ class CalibrationResult:
         roughness``) is rewritten relative to ``path``'s folder, so it still
         names the same file.
         """
-        import tomli_w
-
-        data = copy.deepcopy(dict(self.problem.data))
-        here = Path(self.source).parent
-        there = Path(path).parent if path is not None else here
-        noise = data.get("noise", {})
-        roughness = noise.get("roughness")
-        if isinstance(roughness, str) and roughness.endswith(".csv") and \
-                not Path(roughness).is_absolute():
-            noise["roughness"] = os.path.relpath(here / roughness, there)
         f = self.fit
         head = [f"# Fitted by railtune calibrate from {self.source} "
                 f"(status {f.status.value}; rms residual "
@@ -130,10 +136,13 @@ class CalibrationResult:
             note = " (NOT IDENTIFIABLE from these data)" if name in f.not_identifiable else ""
             head.append(f"#   {name} = {value:.6g}{unit}, 95 % interval {lo:.4g} ... {hi:.4g}"
                         f"{unit}{note}")
-        text = "\n".join(head) + "\n\n" + tomli_w.dumps(data)
+        header = "\n".join(head) + "\n\n"
         if path is not None:
-            write_text_atomic(path, text)
-        return text
+            return dump_problem(self.problem, path, header=header)
+        import tomli_w
+
+        return header + tomli_w.dumps(problem_tables(self.problem,
+                                                     folder=Path(self.source).parent))
 
     def plot(self, ax: Any = None) -> Any:
         """Plot measured against fitted: decay rate per band (with ISO 3095) and receptance.
@@ -162,8 +171,10 @@ def calibrate(problem: Problem) -> CalibrationResult:
     Raises
     ------
     ProblemFileError
-        If the problem has no ``[measurement]`` with ranged parameters, or the
-        measurements cannot be compared with its model.
+        If the problem has no ``[measurement]`` with ranged parameters.
+    RailtuneError
+        If the measurements cannot be compared with its model (a
+        :class:`ProblemFileError` naming the file and key when the error has a field).
     """
     spec = problem.calibration
     if spec is None:
@@ -171,11 +182,9 @@ def calibrate(problem: Problem) -> CalibrationResult:
             f"{problem.source}: nothing to calibrate: give [support] parameters as ranges "
             f"{{ min = ..., max = ... }} and a [measurement] section (decay_rate = "
             f"\"tdr.csv\" and/or receptance = \"hammer.csv\")")
-    try:
+    with in_file(problem.source):  # a measurement the model cannot be compared with
         result = fit(spec, problem.case)
-    except RailtuneError as exc:  # a measurement the model cannot be compared with
-        if isinstance(exc, ProblemFileError):
-            raise
-        raise ProblemFileError(str(exc)) from None
-    fitted = build_problem(fitted_data(problem, result.values), problem.source)
+    tables = problem_tables(fitted_problem(problem, result.values),
+                            folder=Path(problem.source).parent)
+    fitted = build_problem(tables, problem.source)
     return CalibrationResult(fit=result, problem=fitted, source=problem.source)

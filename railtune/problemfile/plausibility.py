@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from railtune.model.dampers import Damper
-from railtune.tuning.problem import Problem
+from railtune.problem import Problem
 
 __all__ = ["PLAUSIBLE_DAMPER_MASS_KG", "damper_warnings", "natural_frequencies"]
 

@@ -30,9 +30,9 @@ from railtune.tuning.comparison import (
 )
 from railtune.tuning.nlp import NlpRun, TuningNlp, latin_hypercube
 from railtune.tuning.objectives import Objective, WeightedSum, WorkingSet
-from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
 from railtune.tuning.status import SUCCESS, Status
+from railtune.tuning.tunable import TuningProblem
 
 if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses it
     from railtune.tuning.relaxation import RelaxationResult
@@ -476,7 +476,7 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     return out
 
 
-def solve(problem: Problem, objective: Objective | WeightedSum | None = None) -> SolveResult:
+def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
     A peak objective is solved on a working set of lines grown until no line

@@ -1,6 +1,6 @@
 """Tuning problems: design variables, scenarios, objective, constraints, solver options.
 
-A tuning problem is a :class:`~railtune.tuning.problem.Problem` whose ``[damper]`` gives
+A tuning problem is a :class:`~railtune.problem.Problem` whose ``[damper]`` gives
 some parameters as ranges (``k1 = { min = 1e6, max = 300e6 }``) and that has an
 ``[objective]``.  This module holds the validated description and the numeric
 evaluation of a candidate damper (the numpy engine); :mod:`railtune.tuning.nlp` turns it

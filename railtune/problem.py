@@ -1,26 +1,26 @@
-"""A problem: a named load case and, when the damper is to be tuned, its tuning spec."""
+"""A problem: a named load case and what is asked of it (tuning, rolling noise, calibration)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
 
 import numpy as np
 
+from railtune.analysis.noise.model import NoiseSpec
+from railtune.calibration.fit import CalibrationSpec
 from railtune.model.case import Case
 from railtune.model.track import Track
 from railtune.tuning.spec import TuningSpec
-
-if TYPE_CHECKING:
-    from railtune.analysis.noise.model import NoiseSpec
 
 __all__ = ["Problem"]
 
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    """A validated problem, as a problem file describes it.
+    """A validated problem: the load case and the optional tuning, noise and calibration.
+
+    Built by :func:`railtune.load_problem` from a problem file or directly in Python;
+    :func:`railtune.problemfile.dump.dump_problem` writes it back as a file.
 
     Attributes
     ----------
@@ -32,29 +32,25 @@ class Problem:
         Free text.
     source : str
         The file the problem came from ("<memory>" when built in code).
-    data : Mapping
-        The parsed TOML tables, kept so that scenario overrides can rebuild
-        variants (:func:`railtune.problemfile.build_problem`).
     tuning : TuningSpec or None
         Design variables, objective, scenarios, constraints and solver options
         when the problem is a tuning problem.
     noise : NoiseSpec or None
-        The ``[noise]`` section: speeds, roughness, contact, wheel and radiation of
-        the rolling-noise calculation (:func:`railtune.rolling_noise`); None without it.
+        Speeds, roughness, contact, wheel and radiation of the rolling-noise
+        calculation (:func:`railtune.rolling_noise`).
     calibration : CalibrationSpec or None
-        The ``[measurement]`` and the ranged ``[support]`` parameters to fit to it
-        (:func:`railtune.calibrate`); None without them.  The case's support holds the
-        ranges' initial values (or midpoints) until then.
+        The measurements and the support parameters to fit to them
+        (:func:`railtune.calibrate`).  The case's support holds the parameters'
+        initial values (or midpoints) until then.
     """
 
     name: str
     case: Case
     description: str = ""
     source: str = "<memory>"
-    data: Mapping = field(default_factory=dict, repr=False)
     tuning: TuningSpec | None = None
     noise: NoiseSpec | None = None
-    calibration: Any = None
+    calibration: CalibrationSpec | None = None
 
     @property
     def track(self) -> Track:
