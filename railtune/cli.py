@@ -443,6 +443,7 @@ def _decay_rate(args: argparse.Namespace) -> str:
     import numpy as np
 
     from railtune.analysis.compute import decay_rate
+    from railtune.problemfile.errors import in_file
 
     problem = _load(args)
     measured = None
@@ -450,7 +451,8 @@ def _decay_rate(args: argparse.Namespace) -> str:
         from railtune.calibration.measurement import read_decay_rate
 
         measured = read_decay_rate(args.measured)
-    result = decay_rate(problem)
+    with in_file(problem.source):
+        result = decay_rate(problem)
     bare = None
     if problem.track.damper is not None:
         bare = decay_rate(problem.track.bare(), frequency=problem.frequency,
@@ -487,9 +489,11 @@ def _decay_rate(args: argparse.Namespace) -> str:
 
 def _noise(args: argparse.Namespace) -> str:
     from railtune.analysis.noise.model import rolling_noise
+    from railtune.problemfile.errors import in_file
 
     problem = _load(args)
-    result = rolling_noise(problem)  # refuses a problem without [noise], saying what to add
+    with in_file(problem.source):  # refuses a problem without [noise], saying what to add
+        result = rolling_noise(problem)
     spec = problem.noise
     assert spec is not None
     if result.sources == ("rail",):

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from railtune.analysis.noise.model import NoiseSpec
-from railtune.calibration.fit import CalibrationSpec
 from railtune.model.case import Case
 from railtune.model.track import Track
 from railtune.tuning.spec import TuningSpec
+
+if TYPE_CHECKING:  # the fit loads CasADi; a problem without a calibration does not need it
+    from railtune.calibration.fit import CalibrationSpec
 
 __all__ = ["Problem"]
 

@@ -464,14 +464,17 @@ def test_minimal_section_takes_the_defaults_of_the_dataclasses(problems_dir):
 def test_rail_without_perimeter_and_problem_without_noise_are_refused(problems_dir):
     data = _paper_noise_data(problems_dir)
     del data["rail"]["preset"]
-    with pytest.raises(railtune.ProblemFileError, match=r"\[rail\] perimeter is missing"):
+    with pytest.raises(railtune.RailtuneError, match="needs its cross-section perimeter in m "
+                       r"\(a rail preset gives it\)") as caught:
         railtune.rolling_noise(build_problem(data, "p.toml"))
+    assert (caught.value.field, caught.value.value) == ("rail.perimeter", None)
     data["rail"]["perimeter"] = 0.6
     assert railtune.rolling_noise(build_problem(data, "p.toml")).level_a.size == 3
     del data["noise"]
-    with pytest.raises(railtune.ProblemFileError, match=r"p.toml: no \[noise\] section: add "
-                       r"one, e.g. \[noise\] speed = 100.0"):
+    with pytest.raises(railtune.RailtuneError, match="no rolling-noise spec to compute with: "
+                       "give one, with at least the train speed") as caught:
         railtune.rolling_noise(build_problem(data, "p.toml"))
+    assert caught.value.field == "noise.speed" and "p.toml" not in str(caught.value)
 
 
 def test_presets_carry_perimeters_and_the_receptance_ignores_them(problems_dir):

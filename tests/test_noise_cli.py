@@ -153,8 +153,8 @@ def test_roughness_csv_is_read_relative_to_the_problem_file(problems_dir, tmp_pa
 def test_grid_that_misses_a_band_is_refused(problems_dir, tmp_path, capsys):
     path = _problem(problems_dir, tmp_path, frequencies={"min": 120.0})
     _assert_refused(path, tmp_path, capsys, [
-        "[noise] band = [125.0, 5000.0]", "the frequency grid 120-5660 Hz does not cover the "
-        "125 Hz band, 111.36-140.31 Hz", "set [frequencies] min <= 111.36 Hz"])
+        "[frequencies] min = 120.0", "the frequency grid 120-5660 Hz does not cover the "
+        "125 Hz band, 111.36-140.31 Hz", "set the grid's min <= 111.36 Hz"])
 
 
 def test_grid_edge_message_names_band_and_grid(problems_dir, tmp_path, capsys):
@@ -167,7 +167,8 @@ def test_grid_edge_message_names_band_and_grid(problems_dir, tmp_path, capsys):
 def test_problem_without_noise_says_what_to_add(problems_dir, tmp_path, capsys):
     path = _problem(problems_dir, tmp_path, drop=("noise",))
     _assert_refused(path, tmp_path, capsys, [
-        "no [noise] section: add one, e.g. [noise] speed = 100.0 (km/h; every other key has a "
+        "[noise] speed is missing: there is no rolling-noise spec to compute with: give one, "
+        "with at least the train speed in km/h (100.0, say; every other parameter has a "
         "default)"])
 
 

@@ -9,7 +9,7 @@ import numpy.typing as npt
 
 from railtune.analysis.decay import decay_rate as _track_decay_rate
 from railtune.analysis.results import DecayRateResult, ReceptanceResult
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError, TrackTooShortError
 from railtune.model.case import Case
 from railtune.model.rail import Rail
 from railtune.model.track import Track
@@ -125,9 +125,9 @@ def decay_rate(
 
     Raises
     ------
-    ProblemFileError
-        For a problem whose track is too short for the 29 EN 15461 positions
-        (the message names the file and ``[support] sleepers``).
+    TrackTooShortError
+        For a track too short for the 29 EN 15461 positions; for a case or a problem
+        its ``field`` is ``"support.sleepers"`` and the message says how many to use.
     """
     case, track = _split(source)
     if case is not None:
@@ -137,12 +137,9 @@ def decay_rate(
         try:
             return _track_decay_rate(track, _grid(case, frequency), x0,
                                      label=_label(source))
-        except RailtuneError as exc:
-            if not isinstance(source, HasCase):
-                raise
-            raise ProblemFileError(
-                f"{source.source}: [support] sleepers = {case.track.sleepers}: {exc}"
-            ) from None
+        except TrackTooShortError as exc:
+            raise TrackTooShortError(str(exc), field="support.sleepers",
+                                     value=case.track.sleepers) from None
     return _track_decay_rate(track, _grid(None, frequency), force_x, label="track")
 
 

@@ -45,6 +45,7 @@ from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
 from railtune.problem import Problem
+from railtune.problemfile.errors import in_file, in_section
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,
@@ -122,10 +123,8 @@ def _damper(reader: Reader, data: Mapping, name: str = "damper"
     if "model" not in raw:
         raise reader.missing(f"[{name}] model", " or ".join(repr(m) for m in model_key.choices))
     cls = DAMPER_MODELS[reader.value(f"[{name}] model", model_key, raw["model"])]
-    try:
+    with in_section(reader.source, name):
         keys = damper_keys(cls, tuple(raw))
-    except RailtuneError as exc:
-        raise ProblemFileError(f"{reader.source}: [{name}]: {exc}") from None
     if name != "damper":
         for key in keys:
             if isinstance(raw.get(key.name), dict):
@@ -298,7 +297,7 @@ def _noise(reader: Reader, data: Mapping) -> NoiseSpec:
     values = reader.section(data, SCHEMA["noise"])
     speed = values["speed"]
     radiation = values["radiation_ratio"]
-    try:
+    with in_section(reader.source, "noise"):
         return NoiseSpec(
             speeds=tuple(speed) if isinstance(speed, list) else (speed,),
             roughness=_roughness(reader, values["roughness"]),
@@ -315,19 +314,12 @@ def _noise(reader: Reader, data: Mapping) -> NoiseSpec:
             wheel=_wheel(reader, values["wheel"], values["rail_share"]),
             sources=tuple(values["sources"]) if values["sources"] is not None else None,
         )
-    except RailtuneError as exc:
-        if isinstance(exc, ProblemFileError):
-            raise
-        raise ProblemFileError(f"{reader.source}: [noise]: {exc}") from None
 
 
 def _check_noise_grid(reader: Reader, noise: NoiseSpec, frequency: np.ndarray) -> None:
     """Refuse a frequency grid that does not span every band of ``[noise] band``."""
-    try:
+    with in_file(reader.source):
         check_grid(noise.bands, frequency)
-    except RailtuneError as exc:
-        raise ProblemFileError(f"{reader.source}: [noise] band = {list(noise.band)}: "
-                               f"{exc}") from None
 
 
 def build_problem(data: Mapping, source: str = "<memory>",
@@ -360,7 +352,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
         if section.required and section.name not in data:
             raise ProblemFileError(f"{source}: section {section.title} is missing")
 
-    try:
+    with in_section(source):  # component checks repeat ours; keep the file in the message
         rail = _rail(reader, data)
         sup = reader.section(data, SCHEMA["support"])
         spacing, sleepers = sup.pop("spacing"), sup.pop("sleepers")
@@ -368,10 +360,6 @@ def build_problem(data: Mapping, source: str = "<memory>",
         damper, variables = _damper(reader, data)
         track = Track(rail=rail, support=Support(**sup), spacing=spacing, sleepers=sleepers,
                       damper=damper)
-    except RailtuneError as exc:  # component checks repeat ours; keep the file in the message
-        if isinstance(exc, ProblemFileError):
-            raise
-        raise ProblemFileError(f"{source}: {exc}") from None
 
     exc_table = reader.section(data, SCHEMA["excitation"])
     force_x = _resolve_position(reader, "[excitation] force_at", exc_table["force_at"], track)
@@ -404,12 +392,8 @@ def build_problem(data: Mapping, source: str = "<memory>",
     spec = tuning_spec(reader, data, problem, variables, tuning_sections,
                        rebuild=lambda merged, where: build_problem(merged, where, None))
     if spec is not None and "reference_damper" in tuning_sections:
-        try:
+        with in_section(source, "reference_damper"):
             reference, _ = _damper(reader, data, "reference_damper")
-        except RailtuneError as exc:
-            if isinstance(exc, ProblemFileError):
-                raise
-            raise ProblemFileError(f"{source}: [reference_damper]: {exc}") from None
         spec = dataclasses.replace(spec, reference=reference)
     return dataclasses.replace(problem, tuning=spec) if spec is not None else problem
 

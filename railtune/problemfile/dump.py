@@ -15,7 +15,7 @@ import dataclasses
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,7 +26,6 @@ from railtune.analysis.noise.roughness import CSV_HEADER as ROUGHNESS_HEADER
 from railtune.analysis.noise.roughness import ROUGHNESS_PRESETS, RoughnessSpectrum
 from railtune.analysis.noise.wheel import CSV_HEADER as WHEEL_HEADER
 from railtune.analysis.noise.wheel import WHEEL_PRESETS, WheelTransfer
-from railtune.calibration.fit import CalibrationSpec
 from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
@@ -37,6 +36,9 @@ from railtune.model.track import TrackDamper
 from railtune.problem import Problem
 from railtune.problemfile.schema import SCHEMA
 from railtune.tuning.spec import Constraints, DesignVariable, SolverOptions, TuningSpec
+
+if TYPE_CHECKING:  # the fit loads CasADi, which writing an analysis problem does not need
+    from railtune.calibration.fit import CalibrationSpec
 
 __all__ = ["dump_problem", "problem_tables"]
 

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.problemfile.reader import quote_key, show_value
 
-__all__ = ["in_file", "located", "where"]
+__all__ = ["in_file", "in_section", "located", "where"]
 
 
 def where(field: str) -> str:
@@ -29,12 +29,14 @@ def where(field: str) -> str:
 def located(error: RailtuneError, source: str) -> RailtuneError:
     """Return ``error`` naming ``source`` and its field, or ``error`` itself without a field.
 
-    A :class:`ProblemFileError` already names its file and is returned unchanged.
+    A :class:`ProblemFileError` already names its file and is returned unchanged.  A
+    field without a value (None, which TOML cannot write) is a missing key:
+    ``file: [rail] perimeter is missing: message``.
     """
     if error.field is None or isinstance(error, ProblemFileError):
         return error
-    located_error = ProblemFileError(
-        f"{source}: {where(error.field)} = {show_value(error.value)}: {error}")
+    given = "is missing" if error.value is None else f"= {show_value(error.value)}"
+    located_error = ProblemFileError(f"{source}: {where(error.field)} {given}: {error}")
     located_error.field, located_error.value = error.field, error.value
     return located_error
 
@@ -48,4 +50,23 @@ def in_file(source: str) -> Iterator[None]:
         moved = located(error, source)
         if moved is error:
             raise
+        raise moved from None
+
+
+@contextlib.contextmanager
+def in_section(source: str, section: str | None = None) -> Iterator[None]:
+    """Re-raise every domain error as a :class:`ProblemFileError` naming ``source``.
+
+    An error with a field names its key (:func:`located`); one without names
+    ``section`` (``file: [noise]: message``), or only the file when no section is given.
+    """
+    try:
+        yield
+    except ProblemFileError:
+        raise
+    except RailtuneError as error:
+        moved = located(error, source)
+        if moved is error:
+            where = f" [{section}]:" if section else ""
+            moved = ProblemFileError(f"{source}:{where} {error}")
         raise moved from None

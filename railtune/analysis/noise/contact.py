@@ -5,9 +5,9 @@ wavelengths shorter than the patch is averaged out before it excites the wheel
 and the rail.  A contact filter gives, per one-third-octave band, the fraction
 ``|H_i|^2`` of the roughness's mean square that acts as a point excitation.
 
-Models are classes registered in :data:`CONTACT_FILTERS` under the name a problem
-file gives (``[noise] contact_filter``); each declares the problem-file keys of
-its parameters in :attr:`ContactFilter.keys`.
+Models are classes registered in :data:`CONTACT_FILTERS` under the name the noise
+spec's contact filter is chosen by; each declares the input keys of its parameters
+in :attr:`ContactFilter.keys`.
 
 The averaging models
 --------------------
@@ -90,7 +90,7 @@ class ContactFilter(ABC):
     Attributes
     ----------
     keys : Mapping[str, str]
-        ``[noise]`` problem-file key -> constructor parameter, for the model's
+        The noise spec's input key -> constructor parameter, for the model's
         parameters (empty for a model without any).
     """
 
@@ -196,5 +196,5 @@ class IncoherentPatch(PatchFilter):
 CONTACT_FILTERS: Mapping[str, type[ContactFilter]] = MappingProxyType({
     cls.name: cls for cls in (IncoherentPatch, CoherentPatch, NoContactFilter)
 })
-"""Contact-filter models by the name a problem file gives them (``[noise] contact_filter``);
-the first is the default."""
+"""Contact-filter models by the name the noise spec's contact filter is chosen by; the
+first is the default."""

@@ -14,7 +14,7 @@ Thompson, *Railway Noise and Vibration*, Elsevier 2009, chapters 5 and 6):
 2. **Rail vibration at the contact.**  Per frequency line, the roughness between
    wheel and rail moves the rail by ``u_r / r = alpha_r / (alpha_r + alpha_w +
    alpha_c)``: ``alpha_r`` the rail's point receptance at the contact (railtune's
-   receptance at ``[excitation] force_at``), ``alpha_w = -1 / (m_w omega^2)`` the
+   receptance at the force point), ``alpha_w = -1 / (m_w omega^2)`` the
    wheel as its unsprung mass and ``alpha_c = 1 / k_c`` the linearised Hertz
    contact spring.  The band's mean-square velocity is
    ``<v^2>_i = r_i^2 |H_i|^2 * mean over the band's lines of omega^2 |u_r / r|^2``
@@ -104,14 +104,13 @@ from railtune.analysis.noise.wheel import WheelTransfer
 from railtune.analysis.results import DecayRateResult
 from railtune.core import backend as bk
 from railtune.core.checks import check_fields, check_quantity, quantity_field
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError
 from railtune.core.frozen import freeze_arrays
 from railtune.model.case import Case
 from railtune.model.support import Support
 
 __all__ = [
     "C_AIR",
-    "MINIMAL_SECTION",
     "RADIATING_LENGTH_DB",
     "RHO_AIR",
     "SOURCES",
@@ -436,15 +435,19 @@ def check_grid(bands: Sequence[Band], frequency: np.ndarray) -> None:
     frequency = np.asarray(frequency, dtype=float)
     f_lo, f_hi = float(frequency.min()), float(frequency.max())
     for band in bands:
-        if f_lo > band.lower * (1 + 1e-9) or f_hi < band.upper * (1 - 1e-9):
+        low, high = f_lo > band.lower * (1 + 1e-9), f_hi < band.upper * (1 - 1e-9)
+        if low or high:
             raise RailtuneError(
                 f"the frequency grid {f_lo:g}-{f_hi:g} Hz does not cover the {band.nominal:g} "
-                f"Hz band, {band.lower:.2f}-{band.upper:.2f} Hz: set [frequencies] min <= "
-                f"{bands[0].lower:.2f} Hz and max >= {bands[-1].upper:.2f} Hz for the noise "
-                f"bands {bands[0].nominal:g}-{bands[-1].nominal:g} Hz, or narrow [noise] band")
+                f"Hz band, {band.lower:.2f}-{band.upper:.2f} Hz: set the grid's min <= "
+                f"{bands[0].lower:.2f} Hz and its max >= {bands[-1].upper:.2f} Hz for the noise "
+                f"bands {bands[0].nominal:g}-{bands[-1].nominal:g} Hz, or narrow the noise "
+                f"spec's band", field="frequencies.min" if low else "frequencies.max",
+                value=f_lo if low else f_hi)
         if not np.any((frequency >= band.lower) & (frequency < band.upper)):
             raise RailtuneError(f"the {band.nominal:g} Hz band holds no line of the frequency "
-                                f"grid: use more lines ([frequencies] count)")
+                                f"grid: use more lines", field="frequencies.count",
+                                value=frequency.size)
 
 
 def noise_bands(spec: NoiseSpec, frequency: np.ndarray, perimeter: float,
@@ -716,20 +719,16 @@ class HasNoise(Protocol):
     noise: NoiseSpec | None
 
 
-MINIMAL_SECTION = "[noise] speed = 100.0 (km/h; every other key has a default)"
-"""The smallest ``[noise]`` section, for messages."""
-
-
 def rolling_noise(source: Case | HasCase, noise: NoiseSpec | None = None) -> NoiseResult:
     """Return the rail's rolling noise: band spectra and ``L_WA`` at each speed.
 
     Parameters
     ----------
     source : Problem or Case
-        A loaded problem (its ``[noise]`` section, grid, force point) or a load case.
+        A loaded problem (its noise spec, grid, force point) or a load case.
         The contact is at the force point; the grid must span the bands.
     noise : NoiseSpec, optional
-        The noise specification; default the problem's ``[noise]``.
+        The noise specification; default the problem's.
 
     Returns
     -------
@@ -740,26 +739,24 @@ def rolling_noise(source: Case | HasCase, noise: NoiseSpec | None = None) -> Noi
     Raises
     ------
     RailtuneError
-        ProblemFileError for a problem (naming its file): no ``[noise]``, a rail
-        without perimeter, a grid that misses a band, a track too short for EN 15461.
+        With the ``field`` of the problem it refuses: no noise spec (``noise.speed``),
+        a rail without perimeter (``rail.perimeter``), a grid that misses a band
+        (``frequencies.min`` ...), a track too short for EN 15461 (``support.sleepers``).
     """
     problem = source if isinstance(source, HasCase) else None
     case = problem.case if problem is not None else source
     if not isinstance(case, Case):
         raise RailtuneError(f"rolling_noise needs a problem or a Case, got {source!r}")
-    where = f"{problem.source}: " if problem is not None else ""
-    error = ProblemFileError if problem is not None else RailtuneError
     spec = noise if noise is not None else getattr(source, "noise", None)
     if spec is None:
-        raise error(f"{where}no [noise] section: add one, e.g. {MINIMAL_SECTION}")
+        raise RailtuneError("there is no rolling-noise spec to compute with: give one, with "
+                            "at least the train speed in km/h (100.0, say; every other "
+                            "parameter has a default)", field="noise.speed")
     track = case.track
     if track.rail.perimeter is None:
-        raise error(f"{where}[rail] perimeter is missing: the rail's sound power needs its "
-                    f"cross-section perimeter in m (a [rail] preset gives it)")
-    try:
-        check_grid(spec.bands, case.frequency)
-    except RailtuneError as exc:
-        raise error(f"{where}{exc}") from None
+        raise RailtuneError("the rail's sound power needs its cross-section perimeter in m "
+                            "(a rail preset gives it)", field="rail.perimeter")
+    check_grid(spec.bands, case.frequency)
     damped = _decay_rate(source if problem is not None else case)
     tracks = [(track, damped)]
     if track.damper is not None:

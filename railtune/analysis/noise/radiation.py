@@ -7,9 +7,9 @@ rail is large against the wavelength of sound (D. J. Thompson, *Railway Noise
 and Vibration*, Elsevier 2009, chapter 6, where it is computed for rail sections
 by a 2-D boundary element method).
 
-Models are classes registered in :data:`RADIATION_MODELS` under the name a
-problem file gives (``[noise] radiation_ratio = "cylinder"``); a number there is
-a :class:`ConstantRadiation`.
+Models are classes registered in :data:`RADIATION_MODELS` under the name the noise
+spec's radiation ratio is chosen by (``"cylinder"``); a number given instead is a
+:class:`ConstantRadiation`.
 
 The cylinder model
 ------------------
@@ -149,8 +149,8 @@ class CylinderRadiation(RadiationRatio):
 RADIATION_MODELS: Mapping[str, type[RadiationRatio]] = MappingProxyType({
     CylinderRadiation.name: CylinderRadiation,
 })
-"""Radiation-ratio models by the name a problem file gives them (``[noise]
-radiation_ratio``; a number there is a :class:`ConstantRadiation`)."""
+"""The rail's radiation-ratio models by the name the noise spec chooses one by (a number
+given instead is a :class:`ConstantRadiation`)."""
 
 
 def baffled_plate_radiation_ratio(k: np.ndarray, length: float, width: float) -> np.ndarray:
@@ -208,5 +208,5 @@ class BaffledPlateRadiation(RadiationRatio):
 SLEEPER_RADIATION_MODELS: Mapping[str, type[RadiationRatio]] = MappingProxyType({
     BaffledPlateRadiation.name: BaffledPlateRadiation,
 })
-"""Sleeper radiation-ratio models by the name a problem file gives them (``[noise]
-sleeper_radiation_ratio``; a number there is a :class:`ConstantRadiation`)."""
+"""The sleepers' radiation-ratio models by the name the noise spec chooses one by (a
+number given instead is a :class:`ConstantRadiation`)."""

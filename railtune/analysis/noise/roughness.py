@@ -183,4 +183,4 @@ def iso3095_limit() -> RoughnessSpectrum:
 ROUGHNESS_PRESETS: Mapping[str, Callable[[], RoughnessSpectrum]] = MappingProxyType({
     "iso3095-limit": iso3095_limit,
 })
-"""Roughness spectra by the name a problem file gives them (``[noise] roughness``)."""
+"""Roughness spectra by the name the noise spec's roughness is chosen by."""

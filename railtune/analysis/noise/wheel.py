@@ -270,8 +270,8 @@ def _cnossos(diameter_mm: float) -> Callable[[], WheelTransfer]:
 WHEEL_PRESETS: Mapping[str, Callable[[], WheelTransfer]] = MappingProxyType({
     f"cnossos-{d}mm": _cnossos(d) for d in (920, 840, 680, 1200)
 })
-"""Wheel transfer functions per contact by the name a problem file gives them
-(``[noise] wheel``): CNOSSOS-EU Table G-3 by wheel diameter, converted to one contact."""
+"""Wheel transfer functions per contact by the name the noise spec's wheel is chosen by:
+CNOSSOS-EU Table G-3 by wheel diameter, converted to one contact."""
 
 
 def wheel_preset(name: str) -> WheelTransfer:
