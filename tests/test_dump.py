@@ -94,6 +94,16 @@ def test_data_built_in_code_goes_beside_the_file_as_csv(tmp_path):
     np.testing.assert_array_equal(again.noise.roughness.wavelength, roughness.wavelength)
 
 
+def test_numpy_numbers_built_in_code_are_written_as_numbers():
+    problem = railtune.load_problem(PROBLEMS / "paper-d595-bare.toml")
+    support = dataclasses.replace(problem.track.support, pad_stiffness=np.float64(3e8))
+    track = dataclasses.replace(problem.track, support=support, sleepers=np.int64(200))
+    built = dataclasses.replace(problem, case=dataclasses.replace(problem.case, track=track))
+    tables = problem_tables(built)
+    assert type(tables["support"]["pad_stiffness"]) is float
+    assert type(tables["support"]["sleepers"]) is int
+
+
 def test_a_grid_a_file_cannot_say_is_refused_naming_the_key():
     problem = railtune.load_problem(PROBLEMS / "paper-d595-bare.toml")
     case = dataclasses.replace(problem.case, frequency=np.array([100.0, 150.0, 400.0]))

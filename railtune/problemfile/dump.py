@@ -134,7 +134,16 @@ def _tables(problem: Problem, tuning: bool, files: _Files) -> dict[str, Any]:
         tables["noise"] = _noise(problem.noise, files)
     if spec is not None:
         tables.update(_tuning(spec, problem.case))
-    return tables
+    return _plain(tables)
+
+
+def _plain(value: Any) -> Any:
+    """Return ``value`` with numpy scalars as Python numbers, which TOML writers take."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value.item() if isinstance(value, np.generic) else value
 
 
 # -- the track, the load case and the grid ---------------------------------------------------
