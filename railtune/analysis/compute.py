@@ -19,7 +19,7 @@ __all__ = ["HasCase", "decay_rate", "pinned_pinned_frequency", "ppr_frequency", 
 
 @runtime_checkable
 class HasCase(Protocol):
-    """What the entry points need of a loaded problem: its case, name and file (read-only)."""
+    """What the entry points need of a problem: its case and name (read-only)."""
 
     @property
     def case(self) -> Case:
@@ -29,11 +29,6 @@ class HasCase(Protocol):
     @property
     def name(self) -> str:
         """The problem's name."""
-        ...
-
-    @property
-    def source(self) -> str:
-        """The file it was read from."""
         ...
 
 

@@ -711,11 +711,10 @@ def rail_sound_power_level_a(bands: NoiseBands, receptance: Any, decay_rate: Any
 
 @runtime_checkable
 class HasNoise(Protocol):
-    """What :func:`rolling_noise` needs of a loaded problem: case, name, file and noise."""
+    """What :func:`rolling_noise` needs of a problem: its case, name and noise spec."""
 
     case: Case
     name: str
-    source: str
     noise: NoiseSpec | None
 
 
@@ -747,7 +746,7 @@ def rolling_noise(source: Case | HasCase, noise: NoiseSpec | None = None) -> Noi
     case = problem.case if problem is not None else source
     if not isinstance(case, Case):
         raise RailtuneError(f"rolling_noise needs a problem or a Case, got {source!r}")
-    spec = noise if noise is not None else getattr(source, "noise", None)
+    spec = source.noise if noise is None and isinstance(source, HasNoise) else noise
     if spec is None:
         raise RailtuneError("there is no rolling-noise spec to compute with: give one, with "
                             "at least the train speed in km/h (100.0, say; every other "
