@@ -141,3 +141,25 @@ def test_calibrate_fits_a_problem_built_in_python(tmp_path):
     text = result.fitted_toml(out)
     assert text.startswith("# Fitted by railtune calibrate from <memory>")
     assert content(railtune.load_problem(out).case) == content(result.problem.case)
+
+
+def test_a_material_a_file_cannot_name_is_refused_not_dropped():
+    from railtune.model.materials import ConstantLoss
+
+    @dataclasses.dataclass(frozen=True)
+    class Stiffer(ConstantLoss):
+        def complex_stiffness(self, stiffness, loss_factor, omega):
+            return super().complex_stiffness(2 * stiffness, loss_factor, omega)
+
+    problem = railtune.load_problem(PROBLEMS / "paper-d595-damped.toml")
+    support = dataclasses.replace(problem.track.support, pad_material=Stiffer())
+    track = dataclasses.replace(problem.track, support=support)
+    built = dataclasses.replace(problem, case=dataclasses.replace(problem.case, track=track))
+    with pytest.raises(RailtuneError, match="Stiffer material") as caught:
+        problem_tables(built)
+    assert caught.value.field == "support.pad_loss_factor"
+    damper = dataclasses.replace(problem.track.damper, material=Stiffer())
+    track = dataclasses.replace(problem.track, damper=damper)
+    built = dataclasses.replace(problem, case=dataclasses.replace(problem.case, track=track))
+    with pytest.raises(RailtuneError, match="the damper is of a Stiffer material"):
+        problem_tables(built)

@@ -50,8 +50,8 @@ def fitted_problem(problem: Problem, values: Mapping[str, float]) -> Problem:
 
     def fit(case: Case) -> Case:
         support = case.track.support
-        new = {k: float(v) for k, v in values.items()
-               if getattr(support, k) == getattr(before, k)}
+        new: dict[str, Any] = {k: float(v) for k, v in values.items()
+                               if support.values()[k] == before.values()[k]}
         track = dataclasses.replace(case.track, support=dataclasses.replace(support, **new))
         return dataclasses.replace(case, track=track)
 

@@ -30,9 +30,9 @@ from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
+from railtune.model.materials import CONSTANT_LOSS, Material
 from railtune.model.rail import Rail
-from railtune.model.support import Support
-from railtune.model.track import TrackDamper
+from railtune.model.track import DynamicStiffness
 from railtune.problem import Problem
 from railtune.problemfile.schema import SCHEMA
 from railtune.tuning.spec import Constraints, DesignVariable, SolverOptions, TuningSpec
@@ -153,10 +153,12 @@ def _case_tables(case: Case, calibration: CalibrationSpec | None = None) -> dict
     """Return ``[rail]``, ``[support]``, ``[excitation]`` and ``[frequencies]`` of ``case``."""
     track = case.track
     ranges = {v.name: v for v in calibration.parameters} if calibration is not None else {}
+    sup = track.support
+    _constant_loss(sup.pad_material, "support.pad_loss_factor", "the rail pad")
+    _constant_loss(sup.ballast_material, "support.ballast_loss_factor", "the ballast")
     support: dict[str, Any] = {"spacing": track.spacing, "sleepers": track.sleepers}
-    for f in dataclasses.fields(Support):
-        value = getattr(track.support, f.name)
-        support[f.name] = _range(ranges[f.name]) if f.name in ranges else value
+    for name, value in sup.values().items():
+        support[name] = _range(ranges[name]) if name in ranges else value
     return {"rail": _rail(track.rail), "support": support,
             "excitation": _excitation(case), "frequencies": _grid(case.frequency)}
 
@@ -199,12 +201,21 @@ def _range(variable: DesignVariable) -> dict[str, float]:
     return table
 
 
-def _damper(damper: TrackDamper, variables: tuple[DesignVariable, ...], name: str
+def _constant_loss(material: Material, field: str, what: str) -> None:
+    """Refuse a material a problem file cannot name yet: only constant loss is read."""
+    if material != CONSTANT_LOSS:
+        raise RailtuneError(f"{what} is of a {type(material).__name__} material, which a "
+                            f"problem file cannot give yet (its springs are constant-loss)",
+                            field=field)
+
+
+def _damper(damper: DynamicStiffness, variables: tuple[DesignVariable, ...], name: str
             ) -> dict[str, Any]:
     """Return ``[damper]`` (or ``[reference_damper]``): model, options, values or ranges."""
     if not isinstance(damper, Damper):
         raise RailtuneError(f"a {type(damper).__name__} is not a damper model a problem file "
                             f"can name: use one of the damper registry", field=f"{name}.model")
+    _constant_loss(damper.material, f"{name}.model", "the damper")
     ranges = {v.name: v for v in variables}
     values = {k: _range(ranges[k]) if k in ranges else v for k, v in damper.values().items()}
     return {"model": damper.model, **damper.options(), **values}
