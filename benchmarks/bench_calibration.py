@@ -33,8 +33,8 @@ import railtune
 from benchmarks.common import SUITE, machine, output_dir
 from railtune.calibration.fit import fit
 from railtune.calibration.measurement import MeasuredDecayRate, MeasuredReceptance
+from railtune.optim.variables import latin_hypercube
 from railtune.problemfile.builder import build_problem
-from railtune.tuning.nlp import latin_hypercube
 
 EXAMPLE = SUITE.parent / "calibration" / "site-a.toml"
 TRUE = {"pad_stiffness": 400e6, "pad_loss_factor": 0.2, "ballast_stiffness": 90e6,

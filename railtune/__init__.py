@@ -60,7 +60,7 @@ _EXPORTS: dict[str, str] = {
     "Problem": "railtune.tuning.problem",
     "SolveResult": "railtune.tuning.solve",
     "solve": "railtune.tuning.solve",
-    "Status": "railtune.tuning.status",
+    "Status": "railtune.optim.status",
     "CalibrationResult": "railtune.problemfile.calibration",
     "calibrate": "railtune.problemfile.calibration",
     "build_problem": "railtune.problemfile.builder",
@@ -152,8 +152,8 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from railtune.model.rail import BeamTheory, Rail
     from railtune.model.support import Support
     from railtune.model.track import Track
+    from railtune.optim.status import Status
     from railtune.problemfile.builder import build_problem, load_problem
     from railtune.problemfile.calibration import CalibrationResult, calibrate
     from railtune.tuning.problem import Problem
     from railtune.tuning.solve import SolveResult, solve
-    from railtune.tuning.status import Status

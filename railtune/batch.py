@@ -46,9 +46,9 @@ from typing import TYPE_CHECKING, Any
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_bytes_atomic, write_text_atomic
+from railtune.optim.status import SUCCEEDED
 from railtune.tuning.objectives import KINDS
 from railtune.tuning.objectives import objective as make_objective
-from railtune.tuning.status import SUCCEEDED
 
 if TYPE_CHECKING:  # each worker imports the solve when it runs
     from railtune.tuning.solve import SolveResult

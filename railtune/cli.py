@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 from railtune import __version__
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import save_figure_atomic
-from railtune.tuning.status import SUCCEEDED
+from railtune.optim.status import SUCCEEDED
 
 if TYPE_CHECKING:
     from railtune.analysis.noise.result import NoiseResult

@@ -36,7 +36,7 @@ from pathlib import Path
 from railtune.core.display import show_quantity
 from railtune.core.errors import RailtuneError
 from railtune.core.files import write_text_atomic
-from railtune.tuning.status import SUCCEEDED
+from railtune.optim.status import SUCCEEDED
 
 __all__ = ["REPORT_NAME", "write_report"]
 

@@ -27,6 +27,7 @@ from railtune.analysis.decay import (
     en15461_decay_rate,
     position_weights,
 )
+from railtune.optim.status import SUCCESS, Status
 from railtune.problemfile.builder import build_problem
 from railtune.tuning import objectives
 from railtune.tuning.nlp import TuningNlp
@@ -45,7 +46,6 @@ from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
 from railtune.tuning.solve import solve
-from railtune.tuning.status import SUCCESS, Status
 
 RECEPTANCE_KINDS = tuple(k for k in KINDS if not OBJECTIVES[k].needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""

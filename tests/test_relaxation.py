@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from railtune.model.dampers import OneMassDamper, TwoMassDamper
+from railtune.optim.status import Status
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.objectives import KINDS, OBJECTIVES
 from railtune.tuning.relaxation import RelaxationResult, relax
 from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
-from railtune.tuning.status import Status
 
 RECEPTANCE_KINDS = tuple(k for k in KINDS if not OBJECTIVES[k].needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""

@@ -135,8 +135,8 @@ def test_main_called_after_numpy_leaves_the_environment_alone():
 
 
 def test_public_names_resolve_to_their_modules():
+    from railtune.optim.status import Status
     from railtune.tuning.solve import SolveResult, solve
-    from railtune.tuning.status import Status
 
     assert railtune.solve is solve
     assert railtune.SolveResult is SolveResult

@@ -50,10 +50,10 @@ from railtune.core.errors import RailtuneError
 from railtune.derivatives.callback import callback_receptance
 from railtune.model.case import Case
 from railtune.model.track import Track
-from railtune.tuning.ipopt import IpoptRun, run_ipopt
-from railtune.tuning.nlp import latin_hypercube
-from railtune.tuning.spec import DesignVariable, SolverOptions
-from railtune.tuning.status import SUCCESS, Status
+from railtune.optim.ipopt import IpoptRun, run_ipopt
+from railtune.optim.status import SUCCESS, Status
+from railtune.optim.variables import DesignVariable, latin_hypercube
+from railtune.tuning.spec import SolverOptions
 
 __all__ = ["IDENTIFIABILITY_SCATTER_DB", "CalibrationSpec", "Fit", "fit"]
 

@@ -44,6 +44,7 @@ from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
+from railtune.optim.variables import DesignVariable
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,
@@ -55,7 +56,7 @@ from railtune.problemfile.schema import (
 )
 from railtune.problemfile.tuning import tuning_spec
 from railtune.tuning.problem import Problem
-from railtune.tuning.spec import DesignVariable, SolverOptions
+from railtune.tuning.spec import SolverOptions
 
 if TYPE_CHECKING:  # the calibration loads with a [measurement] section only
     from railtune.calibration.fit import CalibrationSpec

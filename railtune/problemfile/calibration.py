@@ -24,9 +24,9 @@ from railtune.core.display import field_units
 from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.core.files import write_text_atomic
 from railtune.model.support import Support
+from railtune.optim.status import SUCCESS
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.problem import Problem
-from railtune.tuning.status import SUCCESS
 
 __all__ = ["CalibrationResult", "calibrate", "fitted_data"]
 

@@ -20,8 +20,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from railtune.core.errors import ProblemFileError
+from railtune.optim.variables import DesignVariable
 from railtune.problemfile.schema import KEY_KINDS, Key, Section
-from railtune.tuning.spec import DesignVariable
 
 __all__ = ["Reader", "quote_key"]
 

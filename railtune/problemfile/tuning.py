@@ -29,18 +29,13 @@ from typing import Any
 
 from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.model.dampers import Damper
+from railtune.optim.variables import DesignVariable
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import SCHEMA
 from railtune.tuning.objectives import DecayPositions, Objective
 from railtune.tuning.objectives import objective as make_objective
 from railtune.tuning.problem import Problem
-from railtune.tuning.spec import (
-    Constraints,
-    DesignVariable,
-    Scenario,
-    SolverOptions,
-    TuningSpec,
-)
+from railtune.tuning.spec import Constraints, Scenario, SolverOptions, TuningSpec
 
 __all__ = ["tuning_spec"]
 

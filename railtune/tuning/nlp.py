@@ -70,12 +70,12 @@ from railtune.derivatives.callback import callback_receptance
 from railtune.derivatives.symbolic import symbolic_receptance
 from railtune.model.dampers import Damper
 from railtune.model.track import Track
-from railtune.tuning.ipopt import run_ipopt
+from railtune.optim.ipopt import run_ipopt
+from railtune.optim.status import Status
 from railtune.tuning.objectives import BandPower, Objective
 from railtune.tuning.spec import Scenario, TuningSpec
-from railtune.tuning.status import Status
 
-__all__ = ["EVALUATORS", "SMOOTH_HISTORY", "NlpRun", "TuningNlp", "latin_hypercube"]
+__all__ = ["EVALUATORS", "SMOOTH_HISTORY", "NlpRun", "TuningNlp"]
 
 SMOOTH_HISTORY = 20
 """IPOPT's ``limited_memory_max_history`` for an objective without a line epigraph."""
@@ -310,13 +310,3 @@ class TuningNlp:
                         max_iter=max_iter, tol=tol, options={**self.ipopt_defaults, **ipopt})
         z = np.clip(run.x[: self.n], 0.0, 1.0)
         return NlpRun(run.status, run.ipopt_status, z, run.iterations, run.seconds)
-
-
-def latin_hypercube(n: int, count: int, seed: int = 0) -> np.ndarray:
-    """Return ``count`` Latin-hypercube points in [0, 1]^n (deterministic)."""
-    rng = np.random.default_rng(seed)
-    cut = (np.arange(count)[:, None] + rng.random((count, n))) / count
-    for j in range(n):
-        cut[:, j] = cut[rng.permutation(count), j]
-    return cut
-

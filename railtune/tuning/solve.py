@@ -20,6 +20,8 @@ from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneE
 from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
+from railtune.optim.status import SUCCESS, Status
+from railtune.optim.variables import latin_hypercube
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -28,11 +30,10 @@ from railtune.tuning.comparison import (
     compare,
     metrics,
 )
-from railtune.tuning.nlp import NlpRun, TuningNlp, latin_hypercube
+from railtune.tuning.nlp import NlpRun, TuningNlp
 from railtune.tuning.objectives import Objective, WeightedSum, WorkingSet
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
-from railtune.tuning.status import SUCCESS, Status
 
 if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses it
     from railtune.tuning.relaxation import RelaxationResult

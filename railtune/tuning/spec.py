@@ -18,11 +18,11 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from railtune.core import backend as bk
 from railtune.core.checks import check_fields, quantity_field
 from railtune.core.errors import RailtuneError, TrackTooShortError
 from railtune.model.case import Case
 from railtune.model.dampers import Damper, TrackDamper
+from railtune.optim.variables import DesignVariable
 from railtune.tuning.objectives import BandPower, Criterion, Objective, WeightedSum, objective
 
 if TYPE_CHECKING:  # the noise model loads with the first noise calculation only
@@ -30,52 +30,10 @@ if TYPE_CHECKING:  # the noise model loads with the first noise calculation only
 
 __all__ = [
     "Constraints",
-    "DesignVariable",
     "Scenario",
     "SolverOptions",
     "TuningSpec",
 ]
-
-
-@dataclass(frozen=True)
-class DesignVariable:
-    """A free damper parameter with bounds and a scaling for the NLP.
-
-    Attributes
-    ----------
-    name : str
-        A parameter of the damper model (one of its ``parameter_names``).
-    lower, upper : float
-        Bounds in the parameter's SI unit.
-    initial : float or None
-        Starting value for ``start = "given"``.
-    log : bool
-        Scale logarithmically (masses and stiffnesses) or linearly (loss factors).
-        IPOPT sees ``z`` in [0, 1] either way.
-    """
-
-    name: str
-    lower: float
-    upper: float
-    initial: float | None = None
-    log: bool = True
-
-    def to_physical(self, z: Any) -> Any:
-        """Map the scaled variable z in [0, 1] to the parameter (numeric or CasADi)."""
-        if self.log:
-            return self.lower * bk.exp(math.log(self.upper / self.lower) * z)
-        return self.lower + (self.upper - self.lower) * z
-
-    def to_scaled(self, value: float) -> float:
-        """Map a parameter value to z in [0, 1]."""
-        if self.log:
-            return math.log(value / self.lower) / math.log(self.upper / self.lower)
-        return (value - self.lower) / (self.upper - self.lower)
-
-    @property
-    def midpoint(self) -> float:
-        """Middle of the bounds in the scaled variable (geometric mean for log)."""
-        return float(self.to_physical(0.5))
 
 
 @dataclass(frozen=True)

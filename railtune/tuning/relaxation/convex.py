@@ -1,4 +1,4 @@
-"""The convex model of one trust-region step, solved by Clarabel, and cvxpy's status map.
+"""The convex model of one trust-region step, solved by Clarabel (:mod:`railtune.optim.conic`).
 
 Each scenario contributes its objective's own convex surrogate
 (:meth:`railtune.tuning.objectives.Criterion.surrogate`) of the linearised
@@ -19,33 +19,16 @@ of the working set).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import MappingProxyType
 
 import cvxpy as cp
 import numpy as np
 
+from railtune.optim.conic import run_clarabel
+from railtune.optim.status import SUCCESS, Status
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
-from railtune.tuning.status import SUCCESS, Status
 
-__all__ = ["STATUS_MAP", "StepSolution", "convex_status", "solve_step", "step_model"]
-
-STATUS_MAP = MappingProxyType({
-    cp.OPTIMAL: Status.OPTIMAL,
-    cp.OPTIMAL_INACCURATE: Status.OPTIMAL_INACCURATE,
-    cp.INFEASIBLE: Status.INFEASIBLE,
-    cp.INFEASIBLE_INACCURATE: Status.INFEASIBLE,
-    cp.UNBOUNDED: Status.FAILED,
-    cp.UNBOUNDED_INACCURATE: Status.FAILED,
-    cp.USER_LIMIT: Status.ITERATION_LIMIT,
-})
-"""cvxpy problem statuses mapped to railtune's; anything else is FAILED."""
-
-
-def convex_status(status: str | None) -> Status:
-    """Return the railtune :class:`Status` of a cvxpy problem status (FAILED if unknown)."""
-    return Status.FAILED if status is None else STATUS_MAP.get(status, Status.FAILED)
-
+__all__ = ["StepSolution", "solve_step", "step_model"]
 
 def step_model(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, radius: float,
                mass: tuple[float, float], scale: float, offset: float
@@ -151,19 +134,12 @@ def solve_step(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, 
                   for lin, s in zip(lins, sets, strict=True)]
         problem, variable = step_model(spec, subset, w_prev, radius, mass, scale, offset)
         lines = sum(s.size for s in sets)
-        if not problem.is_dcp():
-            return StepSolution(status=Status.FAILED, message="the convex model is not DCP",
-                                is_dcp=False, ran=False, value=None, weights=None, solves=solves,
-                                lines=lines)
-        try:
-            problem.solve(solver=cp.CLARABEL)
-        except cp.SolverError as exc:
-            return StepSolution(status=Status.FAILED, message=f"solver error: {exc}",
-                                is_dcp=True, ran=False, value=None, weights=None, solves=solves,
-                                lines=lines)
+        run = run_clarabel(problem)
+        if not run.ran:
+            return StepSolution(status=run.status, message=run.message, is_dcp=run.is_dcp,
+                                ran=False, value=None, weights=None, solves=solves, lines=lines)
         solves += 1
-        status = convex_status(problem.status)
-        solved = status in SUCCESS
+        solved = run.status in SUCCESS
         w = np.asarray(variable.value, dtype=float) if solved else None
         grown = False
         if w is not None and spec.objective.epigraph:  # w: the solution, when solved
@@ -175,7 +151,5 @@ def solve_step(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, 
                 if joining.size:
                     sets[i], grown = np.union1d(sets[i], joining), True
         if not grown:
-            return StepSolution(status=status, message=f"cvxpy status {problem.status}",
-                                is_dcp=True, ran=True,
-                                value=float(problem.value) if solved else None, weights=w,
-                                solves=solves, lines=lines)
+            return StepSolution(status=run.status, message=run.message, is_dcp=True, ran=True,
+                                value=run.value, weights=w, solves=solves, lines=lines)

@@ -91,6 +91,7 @@ import numpy as np
 
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
+from railtune.optim.status import SUCCESS, Status
 from railtune.tuning.relaxation.convex import solve_step
 from railtune.tuning.relaxation.evaluate import linear_merits, true_merits
 from railtune.tuning.relaxation.grid import GridDamper, absorber_grid, mass_range
@@ -107,7 +108,6 @@ from railtune.tuning.relaxation.mapping import (
 )
 from railtune.tuning.relaxation.modal import on_grid
 from railtune.tuning.spec import TuningSpec
-from railtune.tuning.status import SUCCESS, Status
 
 __all__ = ["RelaxationResult", "relax"]
 

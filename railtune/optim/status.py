@@ -1,8 +1,8 @@
 """One status vocabulary for every solve: the NLP, the relaxation and the whole tuning.
 
 Each solver adapter maps its own return codes onto :class:`Status` next to its
-code (IPOPT's in :mod:`railtune.tuning.ipopt`, cvxpy's in
-:mod:`railtune.tuning.relaxation.convex`); everything else speaks only this.
+code (IPOPT's in :mod:`railtune.optim.ipopt`, cvxpy's in :mod:`railtune.optim.conic`);
+everything else speaks only this.
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from railtune.tuning.status import Status
+from railtune.optim.status import Status
 
 __all__ = ["STATUS_MAP", "IpoptRun", "run_ipopt"]
 
