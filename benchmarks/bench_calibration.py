@@ -32,7 +32,7 @@ from scipy.optimize import least_squares
 import railtune
 from benchmarks.common import SUITE, machine, output_dir
 from railtune.calibration.fit import fit
-from railtune.calibration.measurement import MeasuredDecayRate, MeasuredReceptance
+from railtune.calibration.measurements import MeasuredDecayRate, MeasuredReceptance
 from railtune.optim.variables import latin_hypercube
 from railtune.problemfile.builder import build_problem
 
@@ -57,7 +57,8 @@ def problem_and_data(quick: bool):
     f = np.geomspace(100.0, 2000.0, 100 if quick else 400)
     alpha = true_case.track.receptance(f, true_case.force_x, np.array([true_case.force_x]))[:, 0]
     receptance = MeasuredReceptance(f, 20 * np.log10(np.abs(alpha)), alpha, "synthetic")
-    spec = dataclasses.replace(problem.calibration, decay_rate=decay, receptance=receptance)
+    spec = dataclasses.replace(problem.calibration,
+                               measurements={"decay_rate": decay, "receptance": receptance})
     return problem, spec
 
 

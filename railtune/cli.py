@@ -447,7 +447,7 @@ def _decay_rate(args: argparse.Namespace) -> str:
     problem = _load(args)
     measured = None
     if args.measured:  # read first: a bad file is refused before any computing
-        from railtune.calibration.measurement import read_decay_rate
+        from railtune.calibration.measurements import read_decay_rate
 
         measured = read_decay_rate(args.measured)
     result = decay_rate(problem)

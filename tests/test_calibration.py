@@ -17,7 +17,7 @@ import pytest
 from conftest import ROOT
 
 import railtune
-from railtune.calibration.measurement import read_decay_rate, read_receptance
+from railtune.calibration.measurements import read_decay_rate, read_receptance
 from railtune.problemfile.builder import build_problem
 
 TRUE = {"pad_stiffness": 400e6, "pad_loss_factor": 0.2, "ballast_stiffness": 90e6,
@@ -184,7 +184,7 @@ def test_decay_rows_of_other_bands_are_ignored_with_a_note(tmp_path):
     (lambda d: d.pop("measurement"), ["[support] pad_stiffness", "a range", "[measurement]"]),
     (lambda d: d["support"].update(pad_stiffness=4e8, pad_loss_factor=0.2,
                                    ballast_stiffness=9e7, ballast_loss_factor=1.0),
-     ["[measurement] needs something to fit"]),
+     ["[measurement]", "need something to fit"]),
     (lambda d: d["measurement"].update(weights={"tdr": 1.0}), ["weights.tdr", "unknown kind"]),
     (lambda d: d["measurement"].update(weights={"decay_rate": -1.0}), [">= 0"]),
     (lambda d: d["measurement"].update(track="damped"), ["[measurement] track", "bare"]),
@@ -254,13 +254,13 @@ def test_hybrid_decay_rate_adds_the_models_damper_increment(problems_dir):
     damped = railtune.decay_rate(problem)
     keep = (bare.band >= 100) & (bare.band <= 5000)
     site = bare.decay_rate[keep] + 1.5  # a site 1.5 dB/m better damped than the model
-    from railtune.calibration.measurement import MeasuredDecayRate
+    from railtune.calibration.measurements import MeasuredDecayRate
 
     measured = MeasuredDecayRate(bare.band[keep], site, "site")
     result = hybrid_decay_rate(measured, damped, bare)
     np.testing.assert_allclose(result.hybrid, damped.decay_rate[keep] + 1.5, rtol=1e-12)
     assert result.to_csv().splitlines()[0] == ",".join(HYBRID_HEADER)
-    with pytest.raises(railtune.RailtuneError, match="needs a \\[damper\\]"):
+    with pytest.raises(railtune.RailtuneError, match="the problem needs a damper"):
         hybrid_decay_rate(measured, bare, None)
 
 

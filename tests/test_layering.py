@@ -88,6 +88,27 @@ def test_upward_function_level_import_breaks_the_layers(copy: Path):
     assert "layers exit status 1" in proc.stdout and "railtune.model.rail" in proc.stdout
 
 
+def test_calibration_borrowing_from_tuning_breaks_the_siblings(copy: Path):
+    """Calibration and tuning stand side by side on optim: neither imports the other."""
+    fit = copy / "railtune" / "calibration" / "fit.py"
+    fit.write_text(fit.read_text() + "\n\ndef _borrowed():\n"
+                   "    from railtune.tuning.spec import SolverOptions\n\n"
+                   "    return SolverOptions\n")
+    proc = _check(copy)
+    assert proc.returncode == 1
+    assert "layers exit status 1" in proc.stdout and "railtune.calibration.fit" in proc.stdout
+
+
+def test_optim_reaching_into_the_model_breaks_the_layers(copy: Path):
+    """The optimisation layer knows no track: only core sits below it."""
+    variables = copy / "railtune" / "optim" / "variables.py"
+    variables.write_text(variables.read_text() + "\n\ndef _track():\n"
+                         "    from railtune.model.track import Track\n\n    return Track\n")
+    proc = _check(copy)
+    assert proc.returncode == 1
+    assert "layers exit status 1" in proc.stdout and "railtune.optim.variables" in proc.stdout
+
+
 def test_cycle_inside_a_layer_is_found(copy: Path):
     bands = copy / "railtune" / "analysis" / "bands.py"
     bands.write_text(bands.read_text() + "\n\ndef _cycle():\n"

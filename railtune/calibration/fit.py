@@ -1,25 +1,22 @@
 r"""Fit the track's support parameters to measurements: a least-squares NLP solved by IPOPT.
 
-The parameters are the ``[support]`` keys given as ranges (pad and ballast stiffness and
-loss factor, sleeper mass), scaled to z in [0, 1] as the damper's design variables are
-(log for stiffnesses and masses).  The residuals are log quantities, in dB:
+The parameters are the support's given as ranges (pad and ballast stiffness and loss
+factor, sleeper mass), scaled to z in [0, 1] as the damper's design variables are (log for
+stiffnesses and masses).  Each measurement kind
+(:data:`~railtune.calibration.measurements.MEASUREMENTS`) gives its residuals, log
+quantities in dB (the decay rate's ``10 lg(Delta_model / Delta_measured)`` per band, the
+receptance's level and phase per line), and
 
-- per measured one-third-octave band, ``10 lg(Delta_model / Delta_measured)``, the model's
-  EN 15461 decay rate computed as ``railtune decay-rate`` does (the grid's lines between
-  the band's edges, the 29 positions from the force);
-- per measured receptance line, ``20 lg |alpha_model / alpha_measured|`` at the force
-  point and, where the phase was measured, ``8.686 * arg(alpha_model / alpha_measured)``
-  (the imaginary part of the complex logarithm on the same dB scale).
+``minimise  1/2 sum_k w_k / n_k * sum_{i in k} r_i^2``
 
-``minimise  1/2 sum_k w_k / n_k * sum_{i in k} r_i^2`` over the kinds k (decay rate,
-receptance) with the ``[measurement] weights`` and ``n_k`` residuals of each kind, so a
-weight is per kind of measurement whatever its number of values.  The receptance comes
-from the numpy engine inside CasADi with its exact derivative by k_t
+over the kinds k with their weights ``w_k`` and ``n_k`` residuals, so a weight is per kind
+of measurement whatever its number of values.  The receptance comes from the numpy engine
+inside CasADi with its exact derivative by k_t
 (:func:`railtune.derivatives.callback.callback_receptance`); the support stiffness k_t
-(eq 25) is CasADi's expression of the parameters.  IPOPT gets the exact gradient and
-the Gauss-Newton Hessian ``J^T W J`` of the residuals (exact first derivatives only), from
-each of a multistart's starting points (the given ``initial`` values or the midpoint of
-the box, then Latin-hypercube points); the best fit is kept.
+(eq 25) is CasADi's expression of the parameters.  IPOPT gets the exact gradient and the
+Gauss-Newton Hessian ``J^T W J`` of the residuals (exact first derivatives only), from each
+of a multistart's starting points (the given initial values or the midpoint of the box,
+then Latin-hypercube points); the best fit is kept.
 
 Uncertainty (at the optimum): with ``J`` the Jacobian of the weighted residuals by
 ``theta'`` (``ln theta`` for log-scaled parameters, ``theta`` for linear ones) and
@@ -43,75 +40,142 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from railtune.analysis.bands import third_octave_bands
-from railtune.analysis.decay import EN15461_POSITIONS, en15461_decay_rate, position_weights
-from railtune.calibration.measurement import MeasuredDecayRate, MeasuredReceptance
+from railtune.calibration.measurements import MEASUREMENTS, Measurement, TrackModel
+from railtune.calibration.measurements.decay_rate import MeasuredDecayRate
+from railtune.calibration.measurements.receptance import MeasuredReceptance
 from railtune.core.errors import RailtuneError
-from railtune.derivatives.callback import callback_receptance
 from railtune.model.case import Case
-from railtune.model.track import Track
 from railtune.optim.ipopt import IpoptRun, run_ipopt
 from railtune.optim.status import SUCCESS, Status
 from railtune.optim.variables import DesignVariable, latin_hypercube
-from railtune.tuning.spec import SolverOptions
 
-__all__ = ["IDENTIFIABILITY_SCATTER_DB", "CalibrationSpec", "Fit", "fit"]
+__all__ = ["CALIBRATION_TOL", "IDENTIFIABILITY_SCATTER_DB", "CalibrationSpec", "Fit", "FitOptions",
+           "fit"]
 
 IDENTIFIABILITY_SCATTER_DB = 0.5
 """dB per value: the scatter at which identifiability is judged (a typical decay-rate
 repeatability; the fit's own rms residual is used instead where it is larger)."""
 
-_DB_PER_NEPER = 20 / math.log(10)  # 8.686: 20 lg|x| = 8.686 ln|x|
-_KINDS = ("decay_rate", "receptance")
+CALIBRATION_TOL = 1e-6
+"""IPOPT's tolerance for a calibration unless one is given: the fit's gradient (dB^2 per
+unit of the scaled parameters) reaches round-off near 1e-8, where IPOPT's line search
+would spend hundreds of evaluations without moving."""
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """How the fit's multistart runs IPOPT.
+
+    Attributes
+    ----------
+    starts : int
+        Starting points: the initial values (or the box's midpoint), then
+        Latin-hypercube points (>= 1).
+    max_iter : int
+        IPOPT iteration limit per start (>= 1).
+    tol : float
+        IPOPT convergence tolerance (> 0).
+    ipopt : dict
+        Further IPOPT options, passed through.
+    """
+
+    starts: int = 6
+    max_iter: int = 200
+    tol: float = CALIBRATION_TOL
+    ipopt: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("starts", "max_iter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise RailtuneError(f"the fit's {name} must be a whole number >= 1",
+                                    field=f"solver.{name}", value=value)
+        if not self.tol > 0:
+            raise RailtuneError("the fit's IPOPT tolerance must be > 0", field="solver.tol",
+                                value=self.tol)
 
 
 @dataclass(frozen=True)
 class CalibrationSpec:
-    """What a problem's ``[measurement]`` asks to fit.
+    """What to fit: the ranged support parameters, the measurements and their weights.
 
     Attributes
     ----------
     parameters : tuple of DesignVariable
-        The ranged ``[support]`` keys.
-    decay_rate : MeasuredDecayRate or None
-    receptance : MeasuredReceptance or None
+        The support parameters given as ranges.
+    measurements : mapping of str to Measurement
+        The measurements by kind (a name of
+        :data:`~railtune.calibration.measurements.MEASUREMENTS`).
     weights : mapping of str to float
-        ``decay_rate`` and ``receptance``: the weight of each kind (>= 0).
+        The weight of each kind (>= 0; a kind not named weighs 1).
     track : {"bare", "with-damper"}
         Which track was measured: the bare track (before the damper is bought,
-        the default) or the track with the file's fixed ``[damper]``.
-    solver : SolverOptions
+        the default) or the track with the problem's fixed damper.
+    solver : FitOptions
         ``starts``, ``max_iter``, ``tol`` and IPOPT options of the multistart.
     source : str
-        The problem file.
+        Where the calibration was described (the problem file).
+
+    Raises
+    ------
+    RailtuneError
+        Without parameters or measurements, for a kind or weight that is not
+        registered or negative, or an unknown track.
     """
 
     parameters: tuple[DesignVariable, ...]
-    decay_rate: MeasuredDecayRate | None
-    receptance: MeasuredReceptance | None
-    weights: Mapping[str, float]
+    measurements: Mapping[str, Measurement]
+    weights: Mapping[str, float] = dataclasses.field(default_factory=dict)
     track: str = "bare"
-    solver: SolverOptions = dataclasses.field(default_factory=SolverOptions)
+    solver: FitOptions = dataclasses.field(default_factory=FitOptions)
     source: str = "<memory>"
 
     TRACKS = ("bare", "with-damper")
 
     def __post_init__(self) -> None:
         if not self.parameters:
-            raise RailtuneError(f"{self.source}: [measurement] needs something to fit: give "
-                                f"[support] parameters as ranges {{ min = ..., max = ... }}")
-        if self.decay_rate is None and self.receptance is None:
-            raise RailtuneError(f"{self.source}: [measurement] gives no measurement: set "
-                                f"decay_rate = \"tdr.csv\" and/or receptance = \"hammer.csv\"")
+            raise RailtuneError("the measurements need something to fit: give support "
+                                "parameters as ranges (a min and a max) instead of numbers")
+        if not self.measurements:
+            raise RailtuneError(f"no measurement to fit to: give one of the kinds "
+                                f"{', '.join(MEASUREMENTS)}")
+        for kind in (*self.measurements, *self.weights):
+            MEASUREMENTS.lookup(kind)
+        for kind, weight in self.weights.items():
+            if isinstance(weight, bool) or not isinstance(weight, (int, float)) or \
+                    not weight >= 0:
+                raise RailtuneError("the weight of a kind of measurement must be a number "
+                                    ">= 0", field=f"measurement.weights.{kind}", value=weight)
         if self.track not in self.TRACKS:
-            raise RailtuneError(f"{self.source}: [measurement] track must be "
-                                f"{' or '.join(repr(t) for t in self.TRACKS)}, got "
-                                f"{self.track!r}")
+            raise RailtuneError(f"the measured track must be "
+                                f"{' or '.join(repr(t) for t in self.TRACKS)}",
+                                field="measurement.track", value=self.track)
 
     @property
     def names(self) -> tuple[str, ...]:
         """The fitted parameters' names, in order."""
         return tuple(v.name for v in self.parameters)
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What reading the measurements skipped (rows of other bands, further datasets)."""
+        return tuple(n for m in self.measurements.values() for n in m.notes)
+
+    def weight(self, kind: str) -> float:
+        """Return the weight of ``kind`` (1 unless given)."""
+        return float(self.weights.get(kind, 1.0))
+
+    @property
+    def decay_rate(self) -> MeasuredDecayRate | None:
+        """The measured decay rate, if one is fitted."""
+        found = self.measurements.get("decay_rate")
+        return found if isinstance(found, MeasuredDecayRate) else None
+
+    @property
+    def receptance(self) -> MeasuredReceptance | None:
+        """The measured point receptance, if one is fitted."""
+        found = self.measurements.get("receptance")
+        return found if isinstance(found, MeasuredReceptance) else None
 
 
 @dataclass(frozen=True)
@@ -134,11 +198,11 @@ class Fit:
         The parameters the data cannot pin down, each with the reason.
     rms_db : dict of str to float
         Unweighted rms residual per kind of measurement, dB.
-    decay_band, decay_measured, decay_fitted : ndarray or None
-        The measured bands (Hz) and decay rates (dB/m), measured and fitted.
-    receptance_frequency, receptance_measured, receptance_fitted : ndarray or None
-        The receptance lines (Hz), measured (complex m/N, or magnitude in dB when
-        no phase was measured) and fitted (complex m/N).
+    measurements : mapping of str to Measurement
+        What was fitted, by kind.
+    fitted : mapping of str to ndarray
+        The fitted model's values of each kind's measured quantity
+        (:meth:`~railtune.calibration.measurements.Measurement.fitted`).
     iterations, starts : int
         IPOPT iterations over all starts; the number of starts.
     seconds : float
@@ -152,15 +216,49 @@ class Fit:
     correlation: np.ndarray
     not_identifiable: dict[str, str]
     rms_db: dict[str, float]
-    decay_band: np.ndarray | None
-    decay_measured: np.ndarray | None
-    decay_fitted: np.ndarray | None
-    receptance_frequency: np.ndarray | None
-    receptance_measured: np.ndarray | None
-    receptance_fitted: np.ndarray | None
+    measurements: Mapping[str, Measurement]
+    fitted: Mapping[str, np.ndarray]
     iterations: int
     starts: int
     seconds: float
+
+    def _measured(self, kind: str, cls: type[Measurement]) -> Any:
+        found = self.measurements.get(kind)
+        return found if isinstance(found, cls) else None
+
+    @property
+    def decay_band(self) -> np.ndarray | None:
+        """The measured decay rate's bands, Hz (None without one)."""
+        measured = self._measured("decay_rate", MeasuredDecayRate)
+        return None if measured is None else np.array(measured.band)
+
+    @property
+    def decay_measured(self) -> np.ndarray | None:
+        """The measured decay rates, dB/m (None without them)."""
+        measured = self._measured("decay_rate", MeasuredDecayRate)
+        return None if measured is None else np.array(measured.decay_rate)
+
+    @property
+    def decay_fitted(self) -> np.ndarray | None:
+        """The fitted model's decay rates in the measured bands, dB/m."""
+        return self.fitted.get("decay_rate")
+
+    @property
+    def receptance_frequency(self) -> np.ndarray | None:
+        """The measured receptance's lines, Hz (None without one)."""
+        measured = self._measured("receptance", MeasuredReceptance)
+        return None if measured is None else np.array(measured.frequency)
+
+    @property
+    def receptance_measured(self) -> np.ndarray | None:
+        """The measured receptance: complex m/N, or its level in dB without the phase."""
+        measured = self._measured("receptance", MeasuredReceptance)
+        return None if measured is None else np.array(measured.measured)
+
+    @property
+    def receptance_fitted(self) -> np.ndarray | None:
+        """The fitted model's complex receptance at the measured lines, m/N."""
+        return self.fitted.get("receptance")
 
 
 class _Residuals:
@@ -171,17 +269,10 @@ class _Residuals:
         track = case.track.bare() if spec.track == "bare" else case.track
         z = ca.MX.sym("z", len(spec.parameters))
         values = {v.name: v.to_physical(z[i]) for i, v in enumerate(spec.parameters)}
-        self._keep: list = []
-        parts, curves, scale = {}, {}, {}
-        weights = {k: float(spec.weights.get(k, 1.0)) for k in _KINDS}
-        if spec.decay_rate is not None:
-            parts["decay_rate"], curves["decay_rate"] = self._decay(spec.decay_rate, track,
-                                                                    case, values)
-        if spec.receptance is not None:
-            parts["receptance"], curves["receptance"] = self._receptance(spec.receptance,
-                                                                         track, case, values)
-        for kind, r in parts.items():
-            scale[kind] = math.sqrt(weights[kind] / r.numel())
+        self._model = TrackModel(track, case, values)  # holds the receptance callbacks
+        comparisons = {kind: m.compare(self._model) for kind, m in spec.measurements.items()}
+        parts = {kind: c.residuals for kind, c in comparisons.items()}
+        scale = {kind: math.sqrt(spec.weight(kind) / r.numel()) for kind, r in parts.items()}
         self.kinds = tuple(parts)
         self.sizes = {k: parts[k].numel() for k in self.kinds}
         raw = ca.vertcat(*parts.values())
@@ -197,73 +288,13 @@ class _Residuals:
             "nlp_hess_l", [z, ca.MX.sym("p", 0), lam_f, ca.MX.sym("lam_g", 0)],
             [ca.triu(lam_f * (jac.T @ jac))], ["x", "p", "lam_f", "lam_g"],
             ["triu_hess_gamma_x_x"])
-        # the fitted curves: decay rates (dB/m), receptance rows (Re, Im) in m/N
-        self._curves = {kind: ca.Function(kind, [z], [c]) for kind, c in curves.items()}
+        self._curves = {kind: ca.Function(kind, [z], [c.curve])
+                        for kind, c in comparisons.items()}
 
-    def _decay(self, measured: MeasuredDecayRate, track: Track, case: Case,
-               values: dict) -> tuple[Any, Any]:
-        """Return the decay-rate residuals (dB) and the model's decay rates (dB/m)."""
-        frequency = case.frequency
-        bands = {b.nominal: b for b in third_octave_bands(frequency.min() * 0.5,
-                                                          frequency.max() * 2)}
-        groups = []
-        for nominal in measured.band:
-            band = bands.get(float(nominal))
-            lines = (np.flatnonzero((frequency >= band.lower) & (frequency < band.upper))
-                     if band is not None else np.zeros(0, dtype=int))
-            if lines.size == 0:
-                raise RailtuneError(
-                    f"{self.spec.source}: the measured {nominal:g} Hz band holds no line of "
-                    f"the frequency grid {frequency.min():g}-{frequency.max():g} Hz: widen "
-                    f"[frequencies] (or add lines) to cover every measured band")
-            groups.append(lines)
-        distances = np.array(EN15461_POSITIONS, dtype=float) * track.spacing
-        if not track.infinite and case.force_x + distances[-1] > track.length * (1 + 1e-12):
-            raise RailtuneError(
-                f"{self.spec.source}: [support] sleepers = {track.sleepers}: the decay rate "
-                f"needs {EN15461_POSITIONS[-1]} spacings of track after the force at "
-                f"{case.force_x:g} m (its EN 15461 positions); add sleepers")
-        used = np.unique(np.concatenate(groups))
-        where = {line: i for i, line in enumerate(used)}
-        out, owner = callback_receptance(track, frequency[used], case.force_x,
-                                         case.force_x + distances, values)
-        if owner is not None:
-            self._keep.append(owner)
-        n = distances.size
-        re, im = out[:n, :].T, out[n:, :].T
-        power = re * re + im * im
-        dx = position_weights(distances)
-        rates = []
-        for lines in groups:
-            rows = [where[line] for line in lines]
-            energy = ca.sum1(power[rows, :]) / len(rows)
-            rates.append(en15461_decay_rate(energy, dx))
-        rates = ca.vertcat(*rates)
-        return 10 * ca.log10(rates / ca.DM(measured.decay_rate)), rates
-
-    def _receptance(self, measured: MeasuredReceptance, track: Track, case: Case,
-                    values: dict) -> tuple[Any, Any]:
-        """Return the receptance residuals (dB) and the model's (Re, Im) columns (m/N)."""
-        out, owner = callback_receptance(track, measured.frequency, case.force_x,
-                                         [case.force_x], values)
-        if owner is not None:
-            self._keep.append(owner)
-        re, im = out[0, :].T, out[1, :].T
-        level = 10 * ca.log10(re * re + im * im)
-        residual = level - ca.DM(measured.magnitude_db)
-        if measured.values is not None:  # has_phase
-            c = np.conj(measured.values) / np.abs(measured.values) ** 2  # 1 / alpha_measured
-            ratio_re = re * ca.DM(c.real) - im * ca.DM(c.imag)
-            ratio_im = re * ca.DM(c.imag) + im * ca.DM(c.real)
-            residual = ca.vertcat(residual, _DB_PER_NEPER * ca.atan2(ratio_im, ratio_re))
-        return residual, ca.horzcat(re, im)
-
-    def model(self, z: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """Return the fitted decay rates (dB/m) and receptance (complex m/N) at ``z``."""
-        curves = {kind: np.array(f(ca.DM(z))) for kind, f in self._curves.items()}
-        decay = curves["decay_rate"].ravel() if "decay_rate" in curves else None
-        rows = curves.get("receptance")
-        return decay, None if rows is None else rows[:, 0] + 1j * rows[:, 1]
+    def model(self, z: np.ndarray) -> dict[str, np.ndarray]:
+        """Return each kind's measured quantity of the model at ``z``."""
+        return {kind: self.spec.measurements[kind].fitted(np.array(f(ca.DM(z))))
+                for kind, f in self._curves.items()}
 
 
 def fit(spec: CalibrationSpec, case: Case) -> Fit:
@@ -342,7 +373,7 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
     correlation = basis / np.outer(scale, scale)
     np.fill_diagonal(correlation, 1.0)
     # identifiability at an assumed scatter: a weighted residual of the scatter per value
-    weights = sum(float(spec.weights.get(kind, 1.0)) for kind in residuals.kinds)
+    weights = sum(spec.weight(kind) for kind in residuals.kinds)
     scatter = max(IDENTIFIABILITY_SCATTER_DB * math.sqrt(weights / m), rms_weighted)
     sigma_z = np.sqrt(np.maximum(np.diag(inverse), 0.0)) * scatter * dz
     not_identifiable = {}
@@ -357,17 +388,8 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
                 not_identifiable.setdefault(
                     params[a].name, f"correlated {correlation[row, col]:+.3f} with "
                     f"{params[b].name}: only their combination is determined")
-    decay, receptance = residuals.model(z)
-    measured_decay = spec.decay_rate
-    measured_rec = spec.receptance
     return Fit(
         status=status, values=values, standard_error=standard_error, interval=interval,
         correlation=correlation, not_identifiable=not_identifiable, rms_db=rms,
-        decay_band=None if measured_decay is None else np.array(measured_decay.band),
-        decay_measured=None if measured_decay is None else np.array(measured_decay.decay_rate),
-        decay_fitted=decay,
-        receptance_frequency=None if measured_rec is None else np.array(measured_rec.frequency),
-        receptance_measured=None if measured_rec is None else (
-            np.array(measured_rec.values) if measured_rec.has_phase
-            else np.array(measured_rec.magnitude_db)),
-        receptance_fitted=receptance, iterations=iterations, starts=starts, seconds=seconds)
+        measurements=dict(spec.measurements), fitted=residuals.model(z), iterations=iterations,
+        starts=starts, seconds=seconds)

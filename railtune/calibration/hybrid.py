@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railtune.analysis.results import DecayRateResult
-from railtune.calibration.measurement import MeasuredDecayRate
+from railtune.calibration.measurements.decay_rate import MeasuredDecayRate
 from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table
 from railtune.core.frozen import freeze_arrays
@@ -74,17 +74,17 @@ def hybrid_decay_rate(measured: MeasuredDecayRate, damped: DecayRateResult,
     Raises
     ------
     RailtuneError
-        If there is no bare-track result (a problem without damper: no increment
+        If there is no bare-track result (a problem without a damper: no increment
         to add), or a measured band holds no line of the model's grid.
     """
     if bare is None:
         raise RailtuneError("the hybrid decay rate adds the model's damper increment to the "
-                            "measurement: the problem needs a [damper]")
+                            "measurement: the problem needs a damper")
     where = {float(b): i for i, b in enumerate(damped.band)}
     missing = [b for b in measured.band if float(b) not in where]
     if missing:
         raise RailtuneError(f"{measured.source}: the measured {missing[0]:g} Hz band holds no "
-                            f"line of the problem's frequency grid: widen [frequencies]")
+                            f"line of the problem's frequency grid: widen the grid to cover it")
     index = [where[float(b)] for b in measured.band]
     return HybridDecayRate(band=np.array(measured.band), measured=np.array(measured.decay_rate),
                            model_bare=bare.decay_rate[index], model_damped=damped.decay_rate[index])

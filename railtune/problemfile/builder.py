@@ -45,6 +45,7 @@ from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
 from railtune.optim.variables import DesignVariable
+from railtune.problemfile.errors import located
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,
@@ -53,17 +54,16 @@ from railtune.problemfile.schema import (
     TRACK_SECTIONS,
     TUNING_SECTIONS,
     damper_keys,
+    measurement_keys,
 )
 from railtune.problemfile.tuning import tuning_spec
 from railtune.tuning.problem import Problem
-from railtune.tuning.spec import SolverOptions
 
 if TYPE_CHECKING:  # the calibration loads with a [measurement] section only
     from railtune.calibration.fit import CalibrationSpec
+    from railtune.calibration.measurements import Measurement
 
 __all__ = ["build_problem", "load_problem"]
-
-_T = TypeVar("_T")
 
 # [frequencies] scale -> line spacing
 _GRIDS: dict[str, Callable[[float, float, int], np.ndarray]] = {"linear": np.linspace,
@@ -159,53 +159,54 @@ def _support_ranges(reader: Reader, data: Mapping, values: dict) -> tuple[Design
     return ranged
 
 
-CALIBRATION_TOL = 1e-6
-"""IPOPT's tolerance for a calibration unless ``[solver] tol`` says otherwise: the fit's
-gradient (dB^2 per unit of the scaled parameters) reaches round-off near 1e-8, where
-IPOPT's line search would spend hundreds of evaluations without moving."""
+def _measured(reader: Reader, table: Mapping, kind: str) -> Measurement | None:
+    """Return the measurement of ``kind`` in the file ``[measurement]`` names (None if absent)."""
+    from railtune.calibration.measurements import MEASUREMENTS
 
-
-def _measured(reader: Reader, table: Mapping, key: str, read: Callable[[Path], _T]) -> _T | None:
-    """Return the file ``[measurement] key`` names, read by ``read`` (None if not given)."""
-    if table[key] is None:
+    if table.get(kind) is None:
         return None
-    path = Path(table[key])
+    path = Path(table[kind])
     if not path.is_absolute():
         path = Path(reader.source).parent / path
     try:
-        return read(path)
+        return MEASUREMENTS.lookup(kind).read(path)
     except RailtuneError as exc:
-        raise reader.fail(f"[measurement] {key}", table[key], str(exc)) from None
+        raise reader.fail(f"[measurement] {kind}", table[kind], str(exc)) from None
 
 
 def _calibration(reader: Reader, data: Mapping, parameters: tuple[DesignVariable, ...]
                  ) -> CalibrationSpec:
     """Return the calibration the ``[measurement]`` section asks for, files read and checked."""
-    from railtune.calibration.fit import CalibrationSpec
-    from railtune.calibration.measurement import read_decay_rate, read_receptance
+    from railtune.calibration.fit import CalibrationSpec, FitOptions
+    from railtune.calibration.measurements import MEASUREMENTS
 
-    table = reader.section(data, SCHEMA["measurement"])
-    decay_rate = _measured(reader, table, "decay_rate", read_decay_rate)
-    receptance = _measured(reader, table, "receptance", read_receptance)
+    table = reader.section(data, SCHEMA["measurement"], measurement_keys())
+    measurements = {kind: m for kind in MEASUREMENTS
+                    if (m := _measured(reader, table, kind)) is not None}
     weights = table["weights"]
+    kinds = list(MEASUREMENTS)
     for name, weight in weights.items():
-        if name not in ("decay_rate", "receptance"):
+        if name not in MEASUREMENTS:
+            listed = " and ".join([", ".join(kinds[:-1]), kinds[-1]])
             raise reader.fail(f"[measurement] weights.{name}", weight,
-                              "unknown kind; the kinds are decay_rate and receptance")
+                              f"unknown kind; the kinds are {listed}")
         if isinstance(weight, bool) or not isinstance(weight, (int, float)) or \
                 not weight >= 0:
             raise reader.fail(f"[measurement] weights.{name}", weight,
                               "must be a number >= 0")
+    # the fit's options are the [solver] keys written (the schema fills tuning defaults)
     given = reader.section(data, SCHEMA["solver"]) if "solver" in data else {}
-    if "tol" not in data.get("solver", {}):  # a fit's residuals are dB: 1e-8 is round-off
-        given["tol"] = CALIBRATION_TOL
-    solver = SolverOptions(**given)
+    written = data.get("solver", {})
+    options = {f.name: given[f.name] for f in dataclasses.fields(FitOptions) if f.name in written}
     try:
-        return CalibrationSpec(parameters, decay_rate, receptance,
+        return CalibrationSpec(parameters, measurements,
                                {k: float(v) for k, v in weights.items()}, table["track"],
-                               solver, reader.source)
+                               FitOptions(**options), reader.source)
     except RailtuneError as exc:
-        raise ProblemFileError(str(exc)) from None
+        moved = located(exc, reader.source)
+        if moved is exc:
+            raise ProblemFileError(f"{reader.source}: [measurement]: {exc}") from None
+        raise moved from None
 
 
 def _check_frequency_order(reader: Reader, grid: Mapping) -> None:

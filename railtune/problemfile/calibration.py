@@ -26,6 +26,7 @@ from railtune.core.files import write_text_atomic
 from railtune.model.support import Support
 from railtune.optim.status import SUCCESS
 from railtune.problemfile.builder import build_problem
+from railtune.problemfile.errors import located
 from railtune.tuning.problem import Problem
 
 __all__ = ["CalibrationResult", "calibrate", "fitted_data"]
@@ -174,8 +175,9 @@ def calibrate(problem: Problem) -> CalibrationResult:
     try:
         result = fit(spec, problem.case)
     except RailtuneError as exc:  # a measurement the model cannot be compared with
-        if isinstance(exc, ProblemFileError):
-            raise
-        raise ProblemFileError(str(exc)) from None
+        moved = located(exc, problem.source)
+        if moved is exc and not isinstance(exc, ProblemFileError):
+            moved = ProblemFileError(f"{problem.source}: {exc}")
+        raise moved from None
     fitted = build_problem(fitted_data(problem, result.values), problem.source)
     return CalibrationResult(fit=result, problem=fitted, source=problem.source)

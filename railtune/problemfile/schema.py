@@ -40,6 +40,7 @@ from railtune.analysis.noise.model import SOURCES, NoiseSpec
 from railtune.analysis.noise.radiation import RADIATION_MODELS, SLEEPER_RADIATION_MODELS
 from railtune.analysis.noise.roughness import ROUGHNESS_PRESETS
 from railtune.analysis.noise.wheel import WHEEL_PRESETS
+from railtune.calibration.measurements import MEASUREMENTS
 from railtune.core.checks import QUANTITIES, Quantity, field_quantity
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import DAMPER_MODELS, Damper
@@ -60,6 +61,7 @@ __all__ = [
     "Key",
     "Section",
     "damper_keys",
+    "measurement_keys",
 ]
 
 KEY_KINDS = {
@@ -255,6 +257,25 @@ def _contact_filter_keys() -> tuple[Key, ...]:
     return tuple(keys.values())
 
 
+def measurement_keys() -> tuple[Key, ...]:
+    """Return the keys of ``[measurement]``: a file per registered kind, weights and track.
+
+    Built from the measurement registry
+    (:data:`~railtune.calibration.measurements.MEASUREMENTS`) when called, so a kind
+    registered later has its key.
+    """
+    files = tuple(Key(name, "string", minimum=1, required=False, description=kind.description)
+                  for name, kind in MEASUREMENTS.items())
+    example = ", ".join(f"{name} = 1.0" for name in MEASUREMENTS)
+    return (*files,
+            Key("weights", "options", required=False, default={},
+                description=f"weight of each kind: {{ {example} }}"),
+            Key("track", "choice", required=False, default="bare",
+                choices=("bare", "with-damper"),
+                description="the track measured: bare (default) or with the file's fixed "
+                            "[damper]"))
+
+
 _MODEL_KEY = Key("model", "choice", choices=tuple(DAMPER_MODELS),
                  description="the damper model, a key of the damper registry")
 
@@ -357,19 +378,7 @@ _SECTIONS = (
     ), required=False, analysis=True,
         description="the rolling noise radiated by the rail, the sleepers and the wheel "
                     "(railtune noise)"),
-    Section("measurement", (
-        Key("decay_rate", "string", minimum=1, required=False,
-            description="a measured decay rate, CSV band_hz,decay_rate_db_per_m (EN 15461 "
-                        "bands), relative to the problem file"),
-        Key("receptance", "string", minimum=1, required=False,
-            description="a measured point receptance at the force point: CSV "
-                        "frequency_hz,receptance_re,receptance_im or frequency_hz,magnitude_db, "
-                        "or UFF dataset 58 (.uff, .unv)"),
-        Key("weights", "options", required=False, default={},
-            description="weight of each kind: { decay_rate = 1.0, receptance = 1.0 }"),
-        Key("track", "choice", required=False, default="bare", choices=("bare", "with-damper"),
-            description="the track measured: bare (default) or with the file's fixed [damper]"),
-    ), required=False, analysis=True,
+    Section("measurement", measurement_keys(), required=False, analysis=True,
         description="measurements to fit the ranged [support] parameters to (railtune "
                     "calibrate)"),
     Section("objective", (
