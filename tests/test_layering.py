@@ -79,34 +79,21 @@ def test_layers_and_no_cycles():
     assert "layers exit status 0" in proc.stdout
 
 
-def test_upward_function_level_import_breaks_the_layers(copy: Path):
-    rail = copy / "railtune" / "model" / "rail.py"
-    rail.write_text(rail.read_text() + "\n\ndef _upward():\n"
-                    "    from railtune.tuning.solve import solve\n\n    return solve\n")
+@pytest.mark.parametrize(("module", "planted"), [
+    # an upward import at function level: the model calling the tuning
+    ("model.rail", "from railtune.tuning.solve import solve as planted"),
+    # calibration and tuning stand side by side on optim: neither borrows from the other
+    ("calibration.fit", "from railtune.tuning.spec import SolverOptions as planted"),
+    # the optimisation layer knows no track: only core sits below it
+    ("optim.variables", "from railtune.model.track import Track as planted"),
+], ids=["upward", "sibling", "optim-on-model"])
+def test_a_planted_import_breaks_the_layers(copy: Path, module: str, planted: str):
+    path = copy / "railtune" / Path(*module.split(".")).with_suffix(".py")
+    path.write_text(path.read_text() + f"\n\ndef _planted():\n    {planted}\n\n"
+                    f"    return planted\n")
     proc = _check(copy)
     assert proc.returncode == 1
-    assert "layers exit status 1" in proc.stdout and "railtune.model.rail" in proc.stdout
-
-
-def test_calibration_borrowing_from_tuning_breaks_the_siblings(copy: Path):
-    """Calibration and tuning stand side by side on optim: neither imports the other."""
-    fit = copy / "railtune" / "calibration" / "fit.py"
-    fit.write_text(fit.read_text() + "\n\ndef _borrowed():\n"
-                   "    from railtune.tuning.spec import SolverOptions\n\n"
-                   "    return SolverOptions\n")
-    proc = _check(copy)
-    assert proc.returncode == 1
-    assert "layers exit status 1" in proc.stdout and "railtune.calibration.fit" in proc.stdout
-
-
-def test_optim_reaching_into_the_model_breaks_the_layers(copy: Path):
-    """The optimisation layer knows no track: only core sits below it."""
-    variables = copy / "railtune" / "optim" / "variables.py"
-    variables.write_text(variables.read_text() + "\n\ndef _track():\n"
-                         "    from railtune.model.track import Track\n\n    return Track\n")
-    proc = _check(copy)
-    assert proc.returncode == 1
-    assert "layers exit status 1" in proc.stdout and "railtune.optim.variables" in proc.stdout
+    assert "layers exit status 1" in proc.stdout and f"railtune.{module}" in proc.stdout
 
 
 def test_cycle_inside_a_layer_is_found(copy: Path):
