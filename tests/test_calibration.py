@@ -301,3 +301,26 @@ def test_the_sleeper_mass_can_be_fitted_too(tmp_path, problems_dir):
         lo, hi = fit.interval[name]
         assert lo <= value <= hi, (name, lo, value, hi)
     assert fit.not_identifiable == {}
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    (lambda d: d["support"].update(sleepers=100),
+     ["[support] sleepers = 100", "EN 15461 positions", "add sleepers"]),
+    (lambda d: d["frequencies"].update(max=3000.0),
+     ["[frequencies] max = 3000.0", "band holds no line of the frequency grid 88-3000 Hz",
+      "widen the grid"]),
+])
+def test_a_measurement_the_model_cannot_match_names_the_file_key_and_value(
+        tmp_path, problems_dir, edit, words):
+    """The fit's domain errors carry the field they refuse; the file names it in its words."""
+    data = synthetic(tmp_path, problems_dir)
+    for name in ("objective", "noise", "damper"):  # only the calibration reads the track
+        data.pop(name)
+    edit(data)
+    problem = build_problem(data, str(tmp_path / "cal.toml"))
+    with pytest.raises(railtune.RailtuneError) as info:
+        railtune.calibrate(problem)
+    message = str(info.value)
+    assert message.startswith(str(tmp_path / "cal.toml")) and "\n" not in message
+    for word in words:
+        assert word in message

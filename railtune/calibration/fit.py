@@ -1,6 +1,6 @@
 r"""Fit the track's support parameters to measurements: a least-squares NLP solved by IPOPT.
 
-The parameters are the support's given as ranges (pad and ballast stiffness and loss
+The parameters are the support parameters given as ranges (pad and ballast stiffness and loss
 factor, sleeper mass), scaled to z in [0, 1] as the damper's design variables are (log for
 stiffnesses and masses).  Each measurement kind
 (:data:`~railtune.calibration.measurements.MEASUREMENTS`) gives its residuals, log
