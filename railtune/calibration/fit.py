@@ -35,12 +35,17 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TypeVar
 
 import casadi as ca
 import numpy as np
 
-from railtune.calibration.measurements import MEASUREMENTS, Measurement, TrackModel
+from railtune.calibration.measurements import (
+    MEASURED_TRACKS,
+    MEASUREMENTS,
+    Measurement,
+    TrackModel,
+)
 from railtune.calibration.measurements.decay_rate import MeasuredDecayRate
 from railtune.calibration.measurements.receptance import MeasuredReceptance
 from railtune.core.errors import RailtuneError
@@ -55,6 +60,8 @@ __all__ = ["CALIBRATION_TOL", "IDENTIFIABILITY_SCATTER_DB", "CalibrationSpec", "
 IDENTIFIABILITY_SCATTER_DB = 0.5
 """dB per value: the scatter at which identifiability is judged (a typical decay-rate
 repeatability; the fit's own rms residual is used instead where it is larger)."""
+
+_M = TypeVar("_M", bound=Measurement)
 
 CALIBRATION_TOL = 1e-6
 """IPOPT's tolerance for a calibration unless one is given: the fit's gradient (dB^2 per
@@ -130,7 +137,7 @@ class CalibrationSpec:
     solver: FitOptions = dataclasses.field(default_factory=FitOptions)
     source: str = "<memory>"
 
-    TRACKS = ("bare", "with-damper")
+    TRACKS = MEASURED_TRACKS
 
     def __post_init__(self) -> None:
         if not self.parameters:
@@ -222,7 +229,7 @@ class Fit:
     starts: int
     seconds: float
 
-    def _measured(self, kind: str, cls: type[Measurement]) -> Any:
+    def _measured(self, kind: str, cls: type[_M]) -> _M | None:
         found = self.measurements.get(kind)
         return found if isinstance(found, cls) else None
 

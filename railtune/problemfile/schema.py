@@ -40,7 +40,7 @@ from railtune.analysis.noise.model import SOURCES, NoiseSpec
 from railtune.analysis.noise.radiation import RADIATION_MODELS, SLEEPER_RADIATION_MODELS
 from railtune.analysis.noise.roughness import ROUGHNESS_PRESETS
 from railtune.analysis.noise.wheel import WHEEL_PRESETS
-from railtune.calibration.measurements import MEASUREMENTS
+from railtune.calibration.measurements import MEASURED_TRACKS, MEASUREMENTS
 from railtune.core.checks import QUANTITIES, Quantity, field_quantity
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import DAMPER_MODELS, Damper
@@ -271,7 +271,7 @@ def measurement_keys() -> tuple[Key, ...]:
             Key("weights", "options", required=False, default={},
                 description=f"weight of each kind: {{ {example} }}"),
             Key("track", "choice", required=False, default="bare",
-                choices=("bare", "with-damper"),
+                choices=MEASURED_TRACKS,
                 description="the track measured: bare (default) or with the file's fixed "
                             "[damper]"))
 

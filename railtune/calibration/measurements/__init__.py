@@ -19,6 +19,7 @@ from railtune.core.registry import Registry
 
 __all__ = [
     "EN15461_BANDS",
+    "MEASURED_TRACKS",
     "MEASUREMENTS",
     "Comparison",
     "MeasuredDecayRate",
@@ -34,3 +35,7 @@ MEASUREMENTS: Registry[type[Measurement]] = Registry("measurement kind", {
     "receptance": MeasuredReceptance,
 })
 """Measurement kinds by name: the problem's key for the file and the kind's weight."""
+
+MEASURED_TRACKS = ("bare", "with-damper")
+"""The tracks a measurement may be of: the bare track (before the damper is bought) or the
+track with the problem's fixed damper."""
