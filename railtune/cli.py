@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 from railtune import __version__
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import save_figure_atomic
-from railtune.tuning.status import SUCCEEDED
+from railtune.optim.status import SUCCEEDED
 
 if TYPE_CHECKING:
     from railtune.analysis.noise.result import NoiseResult
@@ -448,7 +448,7 @@ def _decay_rate(args: argparse.Namespace) -> str:
     problem = _load(args)
     measured = None
     if args.measured:  # read first: a bad file is refused before any computing
-        from railtune.calibration.measurement import read_decay_rate
+        from railtune.calibration.measurements import read_decay_rate
 
         measured = read_decay_rate(args.measured)
     with in_file(problem.source):

@@ -114,8 +114,8 @@ def test_a_grid_a_file_cannot_say_is_refused_naming_the_key():
 
 def test_calibrate_fits_a_problem_built_in_python(tmp_path):
     from railtune.calibration.fit import CalibrationSpec
-    from railtune.calibration.measurement import MeasuredDecayRate
-    from railtune.tuning.spec import DesignVariable
+    from railtune.calibration.measurements import MeasuredDecayRate
+    from railtune.optim.variables import DesignVariable
 
     site = railtune.load_problem(PROBLEMS / "calibration" / "site-a.toml")
     true = dataclasses.replace(site.track.support, pad_stiffness=400e6, pad_loss_factor=0.2)
@@ -128,7 +128,7 @@ def test_calibrate_fits_a_problem_built_in_python(tmp_path):
     spec = CalibrationSpec(
         (DesignVariable("pad_stiffness", 50e6, 2e9), DesignVariable("pad_loss_factor", 0.05, 0.6,
                                                                     log=False)),
-        MeasuredDecayRate(measured.band[keep], measured.decay_rate[keep]), None, {})
+        {"decay_rate": MeasuredDecayRate(measured.band[keep], measured.decay_rate[keep])})
     start = dataclasses.replace(track, support=dataclasses.replace(
         true, pad_stiffness=spec.parameters[0].midpoint, pad_loss_factor=0.325))
     problem = railtune.Problem(name="built", case=dataclasses.replace(case, track=start),
@@ -163,3 +163,20 @@ def test_a_material_a_file_cannot_name_is_refused_not_dropped():
     built = dataclasses.replace(problem, case=dataclasses.replace(problem.case, track=track))
     with pytest.raises(RailtuneError, match="the damper is of a Stiffer material"):
         problem_tables(built)
+
+
+def test_solver_options_are_written_once_for_the_tuning_and_the_fit():
+    problem = railtune.load_problem(PROBLEMS / "calibration" / "site-a.toml")
+    assert "solver" not in problem_tables(problem)  # both at their own defaults
+    tuning = dataclasses.replace(problem.tuning, solver=dataclasses.replace(
+        problem.tuning.solver, max_iter=500))
+    with pytest.raises(RailtuneError, match="different solver options") as caught:
+        problem_tables(dataclasses.replace(problem, tuning=tuning))
+    assert (caught.value.field, caught.value.value) == ("solver.max_iter", 500)
+    calibration = dataclasses.replace(problem.calibration, solver=dataclasses.replace(
+        problem.calibration.solver, max_iter=500))
+    both = dataclasses.replace(problem, tuning=tuning, calibration=calibration)
+    tables = problem_tables(both, folder=PROBLEMS / "calibration")
+    assert tables["solver"] == {"max_iter": 500}
+    again = build_problem(tables, str(PROBLEMS / "calibration" / "site-a.toml"))
+    assert content(again) == content(both)

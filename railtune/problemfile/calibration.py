@@ -26,11 +26,11 @@ from railtune.core.errors import ProblemFileError
 from railtune.core.files import write_text_atomic
 from railtune.model.case import Case
 from railtune.model.support import Support
+from railtune.optim.status import SUCCESS
 from railtune.problem import Problem
 from railtune.problemfile.builder import build_problem
 from railtune.problemfile.dump import dump_problem, problem_tables
-from railtune.problemfile.errors import in_file
-from railtune.tuning.status import SUCCESS
+from railtune.problemfile.errors import in_section
 
 __all__ = ["CalibrationResult", "calibrate", "fitted_problem"]
 
@@ -182,7 +182,7 @@ def calibrate(problem: Problem) -> CalibrationResult:
             f"{problem.source}: nothing to calibrate: give [support] parameters as ranges "
             f"{{ min = ..., max = ... }} and a [measurement] section (decay_rate = "
             f"\"tdr.csv\" and/or receptance = \"hammer.csv\")")
-    with in_file(problem.source):  # a measurement the model cannot be compared with
+    with in_section(problem.source):  # a measurement the model cannot be compared with
         result = fit(spec, problem.case)
     tables = problem_tables(fitted_problem(problem, result.values),
                             folder=Path(problem.source).parent)

@@ -33,9 +33,10 @@ from railtune.model.dampers import Damper
 from railtune.model.materials import CONSTANT_LOSS, Material
 from railtune.model.rail import Rail
 from railtune.model.track import DynamicStiffness
+from railtune.optim.variables import DesignVariable
 from railtune.problem import Problem
 from railtune.problemfile.schema import SCHEMA
-from railtune.tuning.spec import Constraints, DesignVariable, SolverOptions, TuningSpec
+from railtune.tuning.spec import Constraints, TuningSpec
 
 if TYPE_CHECKING:  # the fit loads CasADi, which writing an analysis problem does not need
     from railtune.calibration.fit import CalibrationSpec
@@ -134,6 +135,9 @@ def _tables(problem: Problem, tuning: bool, files: _Files) -> dict[str, Any]:
         tables["noise"] = _noise(problem.noise, files)
     if spec is not None:
         tables.update(_tuning(spec, problem.case))
+    solver = _solver(spec, problem.calibration)
+    if solver:
+        tables["solver"] = solver
     return _plain(tables)
 
 
@@ -227,7 +231,7 @@ def _damper(damper: DynamicStiffness, variables: tuple[DesignVariable, ...], nam
 def _measurement(spec: CalibrationSpec, files: _Files) -> dict[str, Any]:
     """Return the measurement files, the weights and the track measured."""
     table: dict[str, Any] = {}
-    for kind, measured in (("decay_rate", spec.decay_rate), ("receptance", spec.receptance)):
+    for kind, measured in spec.measurements.items():
         if measured is not None:
             if not Path(measured.source).is_file():
                 raise RailtuneError(f"the measured {kind.replace('_', ' ')} was not read from a "
@@ -312,9 +316,6 @@ def _tuning(spec: TuningSpec, case: Case) -> dict[str, Any]:
     constraints = _constraints(spec.constraints)
     if constraints:
         tables["constraints"] = constraints
-    solver = _solver(spec.solver)
-    if solver:
-        tables["solver"] = solver
     scenarios = _scenarios(spec, case)
     if scenarios:
         tables["scenarios"] = scenarios
@@ -356,15 +357,31 @@ def _constraints(constraints: Constraints) -> dict[str, Any]:
     return table
 
 
-def _solver(options: SolverOptions) -> dict[str, Any]:
-    """Return the solver options that differ from the defaults.
+def _solver(tuning: TuningSpec | None, calibration: CalibrationSpec | None) -> dict[str, Any]:
+    """Return ``[solver]``: the options of the tuning and of the fit that are not defaults.
 
-    Only those are written: a calibration reads the solver options with a tolerance of
-    its own unless one is given.
+    Both read the keys written (the fit has defaults of its own, a looser tolerance
+    among them), so only what differs from the defaults is written, and once: options
+    that one file cannot give to both are refused.
     """
-    default = SolverOptions()
-    return {f.name: getattr(options, f.name) for f in dataclasses.fields(SolverOptions)
-            if getattr(options, f.name) != getattr(default, f.name)}
+    readers = [o for o in (tuning.solver if tuning is not None else None,
+                           calibration.solver if calibration is not None else None)
+               if o is not None]
+    table: dict[str, Any] = {}
+    for options in readers:
+        default = type(options)()
+        table.update({f.name: getattr(options, f.name) for f in dataclasses.fields(options)
+                      if getattr(options, f.name) != getattr(default, f.name)})
+    for name, value in table.items():
+        if tuning is None:
+            raise RailtuneError("the fit's solver options differ from its defaults, which a "
+                                "problem file gives only with a tuning: use the defaults",
+                                field=f"solver.{name}", value=value)
+        if any(getattr(o, name, value) != value for o in readers):
+            raise RailtuneError("the tuning and the fit have different solver options, "
+                                "which one problem file cannot give: make them equal or "
+                                "leave one at its default", field=f"solver.{name}", value=value)
+    return table
 
 
 def _scenarios(spec: TuningSpec, case: Case) -> list[dict[str, Any]]:
