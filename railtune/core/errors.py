@@ -20,7 +20,8 @@ class RailtuneError(ValueError):
     field : str, optional
         The dotted path of the input that is wrong, relative to a problem
         (``"support.sleepers"``, ``"noise.speed"``): the problem-file layer turns it into
-        ``file: [support] sleepers = 60: message`` (:func:`railtune.problemfile.errors.located`).
+        a message naming the file, its section, the key and the value
+        (:func:`railtune.problemfile.errors.located`).
     value : object, optional
         The offending value, shown with the field.
     """
