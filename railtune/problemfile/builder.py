@@ -2,7 +2,7 @@
 
 A problem file names the rail, the support, an optional damper, the excitation
 and the frequency grid, and for a tuning problem the objective, constraints,
-solver options and scenarios (see the README for the format).  Loading validates
+solver options and scenarios (the format: docs, "Problem-file reference").  Loading validates
 every key against the one table of :mod:`railtune.problemfile.schema`; anything
 wrong raises :class:`~railtune.core.errors.ProblemFileError` whose one-line message
 names the file, the section and key, the value, and what is allowed.  Unknown keys
@@ -401,7 +401,7 @@ def load_problem(path: str | Path) -> Problem:
     Parameters
     ----------
     path : str or Path
-        A TOML problem file (format in the README).
+        A TOML problem file (its keys: docs, "Problem-file reference").
 
     Returns
     -------
