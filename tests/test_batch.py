@@ -204,9 +204,9 @@ def _run_record(**objective):
     """Return a solved run's record, typed, with the fields the summary reads."""
     from railtune.batch import BatchRecord, NoiseCover, RunRecord
     from railtune.model.dampers import OneMassDamper
+    from railtune.optim.status import Status
     from railtune.tuning.comparison import MetricRecord
     from railtune.tuning.solve import ObjectiveRecord, SolveResult, SolverRecord, StartRecord
-    from railtune.tuning.status import Status
 
     damper = OneMassDamper(m1=4.0, k1=50e6, eta1=0.3)
     result = SolveResult(

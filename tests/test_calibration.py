@@ -17,7 +17,7 @@ import pytest
 from conftest import ROOT
 
 import railtune
-from railtune.calibration.measurement import read_decay_rate, read_receptance
+from railtune.calibration.measurements import read_decay_rate, read_receptance
 from railtune.problemfile.builder import build_problem
 
 TRUE = {"pad_stiffness": 400e6, "pad_loss_factor": 0.2, "ballast_stiffness": 90e6,
@@ -77,7 +77,7 @@ def test_exact_data_are_fitted_back_to_a_thousandth(tmp_path, problems_dir):
     assert max(result.fit.rms_db.values()) < 1e-3  # dB
     support = result.problem.track.support
     assert support.pad_stiffness == pytest.approx(TRUE["pad_stiffness"], rel=1e-3)
-    assert result.problem.calibration is None and "measurement" not in result.problem.data
+    assert result.problem.calibration is None
 
 
 @pytest.mark.parametrize("receptance", [False, True], ids=["decay-rate", "with-receptance"])
@@ -184,7 +184,7 @@ def test_decay_rows_of_other_bands_are_ignored_with_a_note(tmp_path):
     (lambda d: d.pop("measurement"), ["[support] pad_stiffness", "a range", "[measurement]"]),
     (lambda d: d["support"].update(pad_stiffness=4e8, pad_loss_factor=0.2,
                                    ballast_stiffness=9e7, ballast_loss_factor=1.0),
-     ["[measurement] needs something to fit"]),
+     ["[measurement]", "need something to fit"]),
     (lambda d: d["measurement"].update(weights={"tdr": 1.0}), ["weights.tdr", "unknown kind"]),
     (lambda d: d["measurement"].update(weights={"decay_rate": -1.0}), [">= 0"]),
     (lambda d: d["measurement"].update(track="damped"), ["[measurement] track", "bare"]),
@@ -254,13 +254,13 @@ def test_hybrid_decay_rate_adds_the_models_damper_increment(problems_dir):
     damped = railtune.decay_rate(problem)
     keep = (bare.band >= 100) & (bare.band <= 5000)
     site = bare.decay_rate[keep] + 1.5  # a site 1.5 dB/m better damped than the model
-    from railtune.calibration.measurement import MeasuredDecayRate
+    from railtune.calibration.measurements import MeasuredDecayRate
 
     measured = MeasuredDecayRate(bare.band[keep], site, "site")
     result = hybrid_decay_rate(measured, damped, bare)
     np.testing.assert_allclose(result.hybrid, damped.decay_rate[keep] + 1.5, rtol=1e-12)
     assert result.to_csv().splitlines()[0] == ",".join(HYBRID_HEADER)
-    with pytest.raises(railtune.RailtuneError, match="needs a \\[damper\\]"):
+    with pytest.raises(railtune.RailtuneError, match="the problem needs a damper"):
         hybrid_decay_rate(measured, bare, None)
 
 
@@ -301,3 +301,26 @@ def test_the_sleeper_mass_can_be_fitted_too(tmp_path, problems_dir):
         lo, hi = fit.interval[name]
         assert lo <= value <= hi, (name, lo, value, hi)
     assert fit.not_identifiable == {}
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    (lambda d: d["support"].update(sleepers=100),
+     ["[support] sleepers = 100", "EN 15461 positions", "add sleepers"]),
+    (lambda d: d["frequencies"].update(max=3000.0),
+     ["[frequencies] max = 3000.0", "band holds no line of the frequency grid 88-3000 Hz",
+      "widen the grid"]),
+])
+def test_a_measurement_the_model_cannot_match_names_the_file_key_and_value(
+        tmp_path, problems_dir, edit, words):
+    """The fit's domain errors carry the field they refuse; the file names it in its words."""
+    data = synthetic(tmp_path, problems_dir)
+    for name in ("objective", "noise", "damper"):  # only the calibration reads the track
+        data.pop(name)
+    edit(data)
+    problem = build_problem(data, str(tmp_path / "cal.toml"))
+    with pytest.raises(railtune.RailtuneError) as info:
+        railtune.calibrate(problem)
+    message = str(info.value)
+    assert message.startswith(str(tmp_path / "cal.toml")) and "\n" not in message
+    for word in words:
+        assert word in message

@@ -15,7 +15,7 @@ from railtune.core.errors import RailtuneError
 from railtune.core.files import save_figure_atomic
 
 if TYPE_CHECKING:
-    from railtune.tuning.problem import Problem
+    from railtune.problem import Problem
 
 __all__ = ["PLOT_FORMATS", "check_outputs", "damper_lines", "file_output", "load",
            "plot_output", "warned"]

@@ -19,7 +19,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     with warned(warnings), in_file(problem.source):
         measured = None
         if args.measured:  # read first: a bad file is refused before any computing
-            from railtune.calibration.measurement import read_decay_rate
+            from railtune.calibration.measurements import read_decay_rate
 
             measured = read_decay_rate(args.measured)
         result = decay_rate(problem)

@@ -25,6 +25,8 @@ from railtune.core.files import csv_table, write_text_atomic
 from railtune.core.records import NOT_RECORDED, Record, from_data
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
+from railtune.optim.status import SUCCESS, Status
+from railtune.optim.variables import latin_hypercube
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -33,9 +35,8 @@ from railtune.tuning.comparison import (
     compare,
     metrics,
 )
-from railtune.tuning.nlp import NlpRun, TuningNlp, latin_hypercube
+from railtune.tuning.nlp import NlpRun, TuningNlp
 from railtune.tuning.objectives import Objective, WeightedSum, WorkingSet
-from railtune.tuning.problem import Problem
 from railtune.tuning.records import (
     DAMPER_CODEC,
     ObjectiveRecord,
@@ -44,7 +45,7 @@ from railtune.tuning.records import (
     TermRecord,
 )
 from railtune.tuning.spec import TuningSpec
-from railtune.tuning.status import SUCCESS, Status
+from railtune.tuning.tunable import TuningProblem
 
 if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses it
     from railtune.tuning.relaxation import RelaxationResult
@@ -385,7 +386,7 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     return out
 
 
-def solve(problem: Problem, objective: Objective | WeightedSum | None = None) -> SolveResult:
+def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
     A peak objective is solved on a working set of lines grown until no line

@@ -11,9 +11,9 @@ from typing import Protocol
 from railtune.core.display import display_unit, quantity_unit, show, show_number
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
+from railtune.optim.status import Status
 from railtune.tuning.comparison import NOISE_CHANGE, NOISE_RAIL, NOISE_RAIL_CHANGE, Comparison
 from railtune.tuning.records import ObjectiveRecord, SolverRecord, StartRecord
-from railtune.tuning.status import Status
 
 
 class SolveRecord(Protocol):
