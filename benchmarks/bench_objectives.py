@@ -39,7 +39,10 @@ import railtune
 from benchmarks.common import SUITE, coarsen, machine, output_dir, resolve
 from railtune.analysis.bands import band_energy, third_octave_bands
 from railtune.core.errors import RailtuneError
-from railtune.tuning.objectives import KINDS, UNITS, band_lines, objective
+from railtune.objectives import OBJECTIVES, band_lines, objective
+
+KINDS = tuple(OBJECTIVES)
+UNITS = {kind: cls.units for kind, cls in OBJECTIVES.items()}
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "problems" / "paper-d595-damped.toml"

@@ -64,7 +64,7 @@ STAGES = (
     ("linearised ranking", "railtune.tuning.relaxation.evaluate", "linear_merits"),
     ("feasibility checks", "railtune.tuning.spec", "TuningSpec.feasible"),
     ("SLSQP repair", "railtune.tuning.relaxation.mapping", "repair_into_constraints"),
-    ("band grouping", "railtune.tuning.objectives", "band_groups"),
+    ("band grouping", "railtune.objectives.base", "band_groups"),
 )
 SOLVER_STAGES = ("canonicalisation", "Clarabel", "DCP checks")
 

@@ -26,7 +26,7 @@ import warnings
 
 import railtune
 from benchmarks.common import SUITE, coarsen, machine, with_start
-from railtune.tuning.objectives import objective
+from railtune.objectives import objective
 
 BAND = (100.0, 2000.0)
 TOTAL_MASS = 3.65 + 3.514  # kg per bay, the paper's damper

@@ -46,8 +46,8 @@ from typing import TYPE_CHECKING, Any
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_bytes_atomic, write_text_atomic
-from railtune.tuning.objectives import KINDS
-from railtune.tuning.objectives import objective as make_objective
+from railtune.objectives import OBJECTIVES
+from railtune.objectives import objective as make_objective
 from railtune.tuning.status import SUCCEEDED
 
 if TYPE_CHECKING:  # each worker imports the solve when it runs
@@ -127,8 +127,9 @@ def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | No
         unknown objective kind, or two files with the same name.
     """
     for name in objectives or ():
-        if name not in KINDS:
-            raise RailtuneError(f"--objectives: unknown kind {name!r}; use {', '.join(KINDS)}")
+        if name not in OBJECTIVES:
+            raise RailtuneError(f"--objectives: unknown kind {name!r}; use "
+                                f"{', '.join(OBJECTIVES)}")
     files: list[Path] = []
     for raw in paths:
         path = Path(raw)

@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 import railtune
+from railtune.objectives import BandPower, Noise, objective
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.nlp import TuningNlp
-from railtune.tuning.objectives import Noise, objective
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
+from railtune.tuning.relaxation.surrogates import SURROGATES
 from railtune.tuning.solve import metrics
 
 
@@ -93,9 +94,10 @@ def test_surrogate_is_the_level_at_the_linearisation_point(coarse):
     grid = GridDamper(grid_hz=grid_hz, weights=weights, eta=0.3)
     for scenario in spec.scenarios:
         lin = linearise(spec, scenario, grid, scale=1e-9)
-        level = spec.objective.evaluate(lin.frequency, lin.alpha, lin.spacing, lin.noise)
+        level = spec.objective.value(BandPower.of(lin.frequency, lin.alpha, lin.spacing,
+                                                  lin.noise))
         w = cp.Variable(grid_hz.size)
-        value, constraints = spec.objective.surrogate(lin, w, lin.scale, 0.0)
+        value, constraints = SURROGATES["noise"].model(spec.objective, lin, w, lin.scale, 0.0)
         assert constraints == []
         w.value = weights
         assert float(value.value) == pytest.approx(level, abs=1e-9)

@@ -16,10 +16,12 @@ from test_noise_objective import noise_data
 import railtune
 from railtune.cli import main
 from railtune.core.errors import ProblemFileError
+from railtune.objectives import BandPower
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.nlp import TuningNlp
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
+from railtune.tuning.relaxation.surrogates import SURROGATES
 from railtune.tuning.solve import metrics
 
 TOTAL = {"sleeper_area": 0.3125, "wheel": "cnossos-920mm"}
@@ -94,9 +96,10 @@ def test_surrogate_is_the_total_at_the_linearisation_point(coarse_total):
     grid = GridDamper(grid_hz=grid_hz, weights=weights, eta=0.3)
     for scenario in spec.scenarios[:2]:
         lin = linearise(spec, scenario, grid, scale=1e-9)
-        level = spec.objective.evaluate(lin.frequency, lin.alpha, lin.spacing, lin.noise)
+        level = spec.objective.value(BandPower.of(lin.frequency, lin.alpha, lin.spacing,
+                                                  lin.noise))
         w = cp.Variable(grid_hz.size)
-        value, _ = spec.objective.surrogate(lin, w, lin.scale, 0.0)
+        value, _ = SURROGATES["noise"].model(spec.objective, lin, w, lin.scale, 0.0)
         w.value = weights
         assert float(value.value) == pytest.approx(level, abs=1e-9)
         assert value.is_convex()

@@ -8,11 +8,11 @@ new objective defined here, registered for the test, is tuned end to end (NLP
 and relaxation).
 """
 
+import contextlib
 import dataclasses
 import math
 import re
 import tomllib
-from types import MappingProxyType
 
 import casadi as ca
 import cvxpy as cp
@@ -27,27 +27,28 @@ from railtune.analysis.decay import (
     en15461_decay_rate,
     position_weights,
 )
-from railtune.problemfile.builder import build_problem
-from railtune.tuning import objectives
-from railtune.tuning.nlp import TuningNlp
-from railtune.tuning.objectives import (
-    _DB,
-    KINDS,
+from railtune.core import backend as bk
+from railtune.objectives import (
     OBJECTIVES,
     BandLevel,
+    BandPower,
     DecayRate,
     Objective,
     WeightedSum,
     objective,
 )
+from railtune.problemfile.builder import build_problem
+from railtune.tuning.nlp import FORMS, TuningNlp, form_of
+from railtune.tuning.nlp.forms import SCALED, Level
 from railtune.tuning.relaxation import relax
 from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
+from railtune.tuning.relaxation.surrogates import _DB, SURROGATES, Surrogate
 from railtune.tuning.solve import solve
 from railtune.tuning.status import SUCCESS, Status
 
-RECEPTANCE_KINDS = tuple(k for k in KINDS if not OBJECTIVES[k].needs_noise)
+RECEPTANCE_KINDS = tuple(k for k, c in OBJECTIVES.items() if not c.needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""
 
 PROBLEMS = ["tune-d595-band-average", "tune-mass-budget", "tune-loss-factors",
@@ -81,7 +82,7 @@ def inside(spec, rng):
 @pytest.mark.parametrize("name", PROBLEMS)
 @pytest.mark.parametrize("kind", RECEPTANCE_KINDS)
 def test_numeric_and_casadi_forms_agree(problems_dir, name, kind):
-    """value() on numpy and expression() on a CasADi symbol of the same power: 1e-10."""
+    """value() on a numpy sample and on a CasADi symbol of the same power: 1e-10."""
     spec = small(problems_dir, name, kind).tuning
     damper = inside(spec, np.random.default_rng(3))
     obj = spec.objective
@@ -90,9 +91,10 @@ def test_numeric_and_casadi_forms_agree(problems_dir, name, kind):
         f, alpha = spec.scenario_receptance(scenario, damper)
         power = np.abs(alpha) ** 2
         spacing = scenario.case.track.spacing
-        numeric = obj.value(f, power, spacing)
+        numeric = obj.value(BandPower(frequency=f, power=power, spacing=spacing))
         symbol = ca.MX.sym("p", *power.shape)
-        casadi = float(ca.Function("v", [symbol], [obj.expression(f, symbol, spacing)])(power))
+        expression = obj.value(BandPower(frequency=f, power=symbol, spacing=spacing))
+        casadi = float(ca.Function("v", [symbol], [expression])(power))
         assert casadi == pytest.approx(numeric, rel=1e-10)
         assert numeric == pytest.approx(spec.scenario_value(scenario, damper), rel=1e-15)
 
@@ -137,7 +139,7 @@ def test_every_objective_states_units_direction_and_surrogate():
         assert obj.to_dict() == {"kind": kind, "units": cls.units, "band_hz": [100.0, 2000.0],
                                  "maximise": obj.maximise}
         assert kind in obj.describe()
-        assert type(obj).surrogate is not objectives.Criterion.surrogate
+        assert kind in SURROGATES  # every shipped kind is relaxed
 
 
 # -- the registry -----------------------------------------------------------------------------
@@ -164,7 +166,7 @@ def test_spec_evaluates_any_kind_through_the_registry(problems_dir):
         other = dataclasses.replace(spec, objective=objective(kind, spec.objective.band))
         assert spec.value(damper, kind) == other.value(damper)
         assert spec.merit(damper, kind) == other.merit(damper)
-    with pytest.raises(railtune.RailtuneError, match="registered kinds"):
+    with pytest.raises(railtune.RailtuneError, match="registered objective kinds"):
         spec.value(damper, "no-such-kind")
 
 
@@ -245,27 +247,21 @@ def test_decay_rate_objective_is_the_analysis_decay_rate(problems_dir):
 class MeanLevel(Objective):
     """Mean over the lines and points of ``10 log10 |alpha|^2``, dB re 1 m/N (new kind).
 
-    Unlike ``band-level`` every line counts, not every one-third-octave band.  The
-    surrogate majorises each logarithm by its tangent at the current point.
+    Unlike ``band-level`` every line counts, not every one-third-octave band.
     """
 
     kind = "mean-level"
     units = "dB re 1 m/N"
 
-    def form(self, frequency, power, spacing):
+    def value(self, sample):
         """Return ``mean 10 log10 |alpha|^2`` over the lines and points (numpy or CasADi)."""
-        idx = self.lines(frequency)
-        rows = power[idx.tolist(), :] if isinstance(power, ca.MX) else power[idx]
-        log = ca.log10 if isinstance(power, ca.MX) else np.log10
-        total = ca.sum1(ca.sum2(10 * log(rows))) if isinstance(power, ca.MX) else np.sum(
-            10 * log(rows))
-        return total / (idx.size * power.shape[1])
+        return bk.mean(10 * bk.log10(bk.rows(sample.power, self.lines(sample.frequency))))
 
-    def nlp_term(self, value, reference):
-        """Return ``(L - L_ref) / 10 dB``, as the band level."""
-        return (value - reference) / 10
 
-    def surrogate(self, lin, w, scale, offset):
+class MeanLevelTangent(Surrogate):
+    """Each logarithm majorised by its tangent at the current point."""
+
+    def model(self, objective, lin, w, scale, offset):
         """Return ``mean [L_0 + 4.343 (E / E_0 - 1)] - offset`` over the lines and points."""
         re_, im_ = lin.parts(w)
         e0 = np.abs(lin.alpha / scale).reshape(-1) ** 2
@@ -275,18 +271,22 @@ class MeanLevel(Objective):
         return level0 - _DB + _DB / e0.size * energy - offset, []
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class NoSurrogate(MeanLevel):
-    """The same value without a convex surrogate: NLP-only."""
+    """The same value without a convex surrogate nor an NLP form: the defaults."""
 
     kind = "mean-level-nlp-only"
-    surrogate = Objective.surrogate
 
 
 @pytest.fixture
-def registered(monkeypatch):
-    """Register the test's objectives for the duration of a test."""
-    monkeypatch.setattr(objectives, "OBJECTIVES", MappingProxyType(
-        {**OBJECTIVES, MeanLevel.kind: MeanLevel, NoSurrogate.kind: NoSurrogate}))
+def registered():
+    """Register the test's objectives (and the first one's form and surrogate) for a test."""
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(OBJECTIVES.registered(MeanLevel.kind, MeanLevel))
+        stack.enter_context(OBJECTIVES.registered(NoSurrogate.kind, NoSurrogate))
+        stack.enter_context(FORMS.registered(MeanLevel.kind, Level()))
+        stack.enter_context(SURROGATES.registered(MeanLevel.kind, MeanLevelTangent()))
+        yield
 
 
 def test_a_new_objective_is_one_class_and_one_registry_entry(problems_dir, registered):
@@ -321,27 +321,33 @@ def test_a_new_objective_is_one_class_and_one_registry_entry(problems_dir, regis
     assert result.objective.units == "dB re 1 m/N"
     assert result.objective.value == pytest.approx(tuned_spec.value(result.damper), rel=1e-12)
     assert result.objective.value <= result.start.objective + 1e-9
-    assert result.start.source == "relaxation"
+    assert result.start.source == "relaxation" and result.start.note == ""
     # and it composes
     ws = 1.0 * new + 1.0 * objective("band-level", spec.objective.band)
     assert dataclasses.replace(spec, objective=ws).value(damper) == pytest.approx(
         value + spec.value(damper, "band-level"), rel=1e-12)
 
 
-def test_an_objective_without_surrogate_is_tuned_from_the_given_start(problems_dir, registered):
-    problem = small(problems_dir, "tune-d595-band-average", sleepers=30)
+def test_an_objective_without_surrogate_starts_from_the_midpoint(problems_dir, registered):
+    """No surrogate, no form: the NLP scales the value, and the solve skips the relaxation."""
+    problem = small(problems_dir, "tune-d595-band-average", start="relaxation", sleepers=30)
     new = objective("mean-level-nlp-only", problem.tuning.objective.band)
     spec = dataclasses.replace(problem.tuning, objective=new)
+    assert form_of(new) is SCALED
     with pytest.raises(railtune.RailtuneError, match=r'no convex surrogate.*start = "given"'):
         relax(spec)
-    result = solve(problem, new)  # the file says start = "given"
-    assert result.status in SUCCESS
+    result = solve(problem, new)
+    assert result.status in SUCCESS and result.relaxation is None
+    assert result.start.source == "midpoint" and "no convex surrogate" in result.start.note
+    assert result.start.objective == pytest.approx(spec.value(spec.midpoint()), rel=1e-12)
     assert result.objective.value <= result.start.objective + 1e-9
     assert math.isfinite(result.objective.value)
+    assert "no convex surrogate" in result.to_dict()["start"]["note"]
 
 
 def test_registry_is_the_shipped_kinds():
-    assert KINDS == ("peak", "band-average", "band-level", "decay-rate", "noise")
-    assert RECEPTANCE_KINDS == KINDS[:4]
+    kinds = tuple(OBJECTIVES)
+    assert kinds == ("peak", "band-average", "band-level", "decay-rate", "noise")
+    assert RECEPTANCE_KINDS == kinds[:4]
     assert isinstance(objective("band-level", (100.0, 2000.0)), BandLevel)
     assert isinstance(objective("decay-rate", (100.0, 2000.0)), DecayRate)

@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 
 from railtune.model.dampers import OneMassDamper, TwoMassDamper
+from railtune.objectives import OBJECTIVES, BandPower
 from railtune.problemfile.builder import build_problem
-from railtune.tuning.objectives import KINDS, OBJECTIVES
 from railtune.tuning.relaxation import RelaxationResult, relax
 from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
 from railtune.tuning.status import Status
 
-RECEPTANCE_KINDS = tuple(k for k in KINDS if not OBJECTIVES[k].needs_noise)
+RECEPTANCE_KINDS = tuple(k for k, c in OBJECTIVES.items() if not c.needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "problems" / "tuning" / "tune-d595-peak.toml"
@@ -258,8 +258,9 @@ def test_batched_candidate_evaluation_matches_one_by_one():
                           weights=np.where(np.isin(np.arange(30), [8, 20]), 3.0, 0.0))
         lins = [linearise(spec, s, grid, 1e-9) for s in spec.scenarios]
         one_by_one = [spec.objective.merit(spec.objective.aggregate(
-            [spec.objective.evaluate(lin.frequency, lin.receptance(d.dynamic_stiffness(
-                lin.frequency)), lin.spacing) for lin in lins], spec.aggregate)) for d in dampers]
+            [spec.objective.value(BandPower.of(lin.frequency, lin.receptance(
+                d.dynamic_stiffness(lin.frequency)), lin.spacing)) for lin in lins],
+            spec.aggregate)) for d in dampers]
         np.testing.assert_allclose(linear_merits(spec, lins, dampers), one_by_one, rtol=1e-13)
 
 
@@ -269,15 +270,18 @@ def test_objective_values_of_a_batch(kind):
     f, alpha = spec.scenario_receptance(spec.scenarios[0], spec.midpoint())
     power = np.abs(alpha) ** 2 * np.array([1.0, 0.5, 2.0])[:, None, None]
     power[1, ::7] *= 3.0
-    values = spec.objective.values(f, power, spec.scenarios[0].case.track.spacing)
-    one_by_one = [spec.objective.value(f, p, spec.scenarios[0].case.track.spacing)
+    from railtune.tuning.relaxation.evaluate import batch_values
+
+    spacing = spec.scenarios[0].case.track.spacing
+    values = batch_values(spec.objective, BandPower(frequency=f, power=power, spacing=spacing))
+    one_by_one = [spec.objective.value(BandPower(frequency=f, power=p, spacing=spacing))
                   for p in power]
     np.testing.assert_allclose(values, one_by_one, rtol=1e-13)
 
 
 def test_band_groups_are_the_bands_lines():
     from railtune.analysis.bands import third_octave_bands
-    from railtune.tuning.objectives import band_groups
+    from railtune.objectives import band_groups
 
     rng = np.random.default_rng(2)
     for f, band in ((np.linspace(100.0, 2000.0, 381), (100.0, 2000.0)),
@@ -318,7 +322,7 @@ def test_peak_working_set_step_equals_the_full_model(edits):
 
 def test_working_set_grows_when_the_peak_moves():
     """Above the track resonance the peak moves out of the starting set: it grows."""
-    from railtune.tuning.objectives import Peak
+    from railtune.objectives import Peak
     from railtune.tuning.relaxation.convex import solve_step
 
     spec = dataclasses.replace(example(), objective=Peak(band=(300.0, 2000.0)))

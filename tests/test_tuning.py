@@ -10,12 +10,12 @@ import pytest
 
 import railtune
 from railtune.core.errors import ConvergenceWarning
+from railtune.objectives import OBJECTIVES
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.nlp import SMOOTH_HISTORY, TuningNlp
-from railtune.tuning.objectives import KINDS, OBJECTIVES
 from railtune.tuning.solve import Status, solve
 
-RECEPTANCE_KINDS = tuple(k for k in KINDS if not OBJECTIVES[k].needs_noise)
+RECEPTANCE_KINDS = tuple(k for k, c in OBJECTIVES.items() if not c.needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""
 
 
@@ -150,7 +150,7 @@ def test_result_is_immutable_and_problem_untouched(problems_dir):
                 "metrics", "solver"):
         assert key in data
     assert set(data["damper"]) >= {"model", "mounting", "m1", "m2", "k1", "k2", "eta1", "eta2"}
-    assert set(data["metrics"]) == {*KINDS, "noise-change"}
+    assert set(data["metrics"]) == {*OBJECTIVES, "noise-change"}
     assert data["metrics"]["noise"]["value"] is None  # no [noise] section
 
 
@@ -195,7 +195,7 @@ def test_bad_tuning_input(problems_dir, edits, words):
 
 def test_weighted_sum_of_objectives(problems_dir):
     """Python API: a weighted sum composes objective kinds; NLP and numpy agree."""
-    from railtune.tuning.objectives import WeightedSum, objective
+    from railtune.objectives import WeightedSum, objective
 
     problem = small(problems_dir, "tune-d595-band-level", sleepers=140, count=60)
     ws = WeightedSum(((1.0, objective("band-level", (100.0, 2000.0))),

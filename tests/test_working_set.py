@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 
 import railtune
+from railtune.objectives import objective
 from railtune.problemfile.builder import build_problem
 from railtune.tuning import solve as solve_module
 from railtune.tuning.nlp import TuningNlp
-from railtune.tuning.objectives import Peak, objective
+from railtune.tuning.nlp.working_set import violated_lines, working_lines
 from railtune.tuning.solve import Status, solve
 from railtune.tuning.spec import SolverOptions
 
@@ -186,16 +187,14 @@ def test_nlp_on_working_lines_is_the_nlp_on_those_rows(problems_dir):
 
 def test_the_initial_working_set_rule():
     """Local maxima of every point (the band's edges included), their neighbours, the top few."""
-    peak = Peak(band=(100.0, 2000.0))
     line = np.array([9.0, 8.0, 1.0, 2.0, 5.0, 2.0, 1.0, 0.5, 3.0, 0.1, 0.2])
     other = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1])
     power = np.column_stack([line, other])
     # line: maxima at 0 (edge), 4, 8, 10 (edge); other: its edge at 10; top 3 of line: 0, 1, 4
-    assert peak.working_lines(power, neighbours=1, top=3).tolist() == [0, 1, 3, 4, 5, 7, 8, 9,
-                                                                        10]
-    assert peak.working_lines(power, neighbours=0, top=1).tolist() == [0, 4, 8, 10]
-    assert peak.violated_lines(power, 2.0, 1e-8).tolist() == [0, 1, 4, 8]
-    assert peak.violated_lines(power, 9.0, 0.0).tolist() == []
+    assert working_lines(power, neighbours=1, top=3).tolist() == [0, 1, 3, 4, 5, 7, 8, 9, 10]
+    assert working_lines(power, neighbours=0, top=1).tolist() == [0, 4, 8, 10]
+    assert violated_lines(power, 2.0, 1e-8).tolist() == [0, 1, 4, 8]
+    assert violated_lines(power, 9.0, 0.0).tolist() == []
 
 
 @pytest.mark.slow

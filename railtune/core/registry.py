@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import contextlib
 import difflib
-from collections.abc import Iterator, Mapping
-from typing import Generic, TypeVar
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Generic, TypeVar, overload
 
 from railtune.core.errors import RailtuneError
 
@@ -54,6 +54,11 @@ class Registry(Mapping[str, _T], Generic[_T]):
     def __repr__(self) -> str:
         return f"Registry({self.what!r}, {list(self._entries)})"
 
+    @property
+    def names(self) -> Sequence[str]:
+        """The registered names in order, a live view: a later registration shows in it."""
+        return _Names(self)
+
     def register(self, name: str, entry: _T) -> _T:
         """Add ``entry`` as ``name`` and return it; a name is registered once."""
         if not isinstance(name, str) or not name:
@@ -96,3 +101,28 @@ class Registry(Mapping[str, _T], Generic[_T]):
         hint = f"did you mean {match[0]!r}? " if match else ""
         raise RailtuneError(f"unknown {self.what} {name!r}; {hint}the registered "
                             f"{self.what}s are {', '.join(repr(n) for n in names)}") from None
+
+
+class _Names(Sequence[str]):
+    """The names of a :class:`Registry`, read at each use (for choices fixed before a plug-in)."""
+
+    def __init__(self, registry: Registry) -> None:
+        self._registry = registry
+
+    @overload
+    def __getitem__(self, index: int) -> str: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> Sequence[str]: ...
+
+    def __getitem__(self, index: int | slice) -> str | Sequence[str]:
+        return list(self._registry)[index]
+
+    def __len__(self) -> int:
+        return len(self._registry)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._registry
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))

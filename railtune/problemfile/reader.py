@@ -16,7 +16,7 @@ import difflib
 import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from railtune.core.errors import ProblemFileError
@@ -326,7 +326,7 @@ def quote_key(name: str) -> str:
     return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else json.dumps(name)
 
 
-def _alternatives(choices: tuple[str, ...]) -> str:
+def _alternatives(choices: Sequence[str]) -> str:
     quoted = [f'"{c}"' for c in choices]
     return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 from dataclasses import KW_ONLY, dataclass
 from types import MappingProxyType
 from typing import Any
@@ -47,7 +47,7 @@ from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import BeamTheory, Rail
 from railtune.model.support import Support
 from railtune.model.track import INFINITE, Track
-from railtune.tuning.objectives import KINDS, DecayRate
+from railtune.objectives import OBJECTIVES
 from railtune.tuning.spec import Constraints, SolverOptions
 
 __all__ = [
@@ -60,6 +60,7 @@ __all__ = [
     "Key",
     "Section",
     "damper_keys",
+    "objective_keys",
 ]
 
 KEY_KINDS = {
@@ -98,7 +99,7 @@ class Key:
         Whether the key must be present (presets may supply rail keys).
     default : Any
         Value when absent and not required.
-    choices : tuple of str
+    choices : sequence of str
         Allowed strings (``choice``; keywords of ``integer`` and position keys).
     minimum, maximum : int or None
         Range of an ``integer`` (the maximum guards against a typo that would ask
@@ -116,7 +117,7 @@ class Key:
     quantity: str | None = None
     required: bool = True
     default: Any = None
-    choices: tuple[str, ...] = ()
+    choices: Sequence[str] = ()
     minimum: int | None = None
     maximum: int | None = None
     design: bool = False
@@ -255,6 +256,23 @@ def _contact_filter_keys() -> tuple[Key, ...]:
     return tuple(keys.values())
 
 
+def objective_keys() -> tuple[Key, ...]:
+    """Return the ``[objective]`` keys of the registered kinds' options, in order.
+
+    Each option an objective class declares for the file
+    (:func:`railtune.objectives.option`) is a ``choice`` key, described as that
+    kind's only.
+    """
+    keys: dict[str, Key] = {}
+    for kind, cls in OBJECTIVES.items():
+        for f in cls.options():
+            if f.metadata.get("in_file", True) and f.name not in keys:
+                keys[f.name] = Key(f.name, "choice", required=False, default=f.default,
+                                   choices=f.metadata["choices"],
+                                   description=f"{kind} only: {f.metadata['description']}")
+    return tuple(keys.values())
+
+
 _MODEL_KEY = Key("model", "choice", choices=tuple(DAMPER_MODELS),
                  description="the damper model, a key of the damper registry")
 
@@ -373,15 +391,12 @@ _SECTIONS = (
         description="measurements to fit the ranged [support] parameters to (railtune "
                     "calibrate)"),
     Section("objective", (
-        Key("kind", "choice", choices=tuple(KINDS), description="what is tuned for"),
+        Key("kind", "choice", choices=OBJECTIVES.names, description="what is tuned for"),
         Key("band", "band", quantity="frequency", required=False,
             description="the band the objective covers; default the whole grid"),
         Key("aggregate", "choice", required=False, default="worst", choices=("worst", "mean"),
             description="how the scenarios combine"),
-        Key("band_mean", "choice", required=False, default="arithmetic",
-            choices=DecayRate.BAND_MEANS,
-            description="decay-rate only: the bands' arithmetic mean, or the decay rate of "
-                        "their mean radiating length (1 / mean of 1 / DR)"),
+        *objective_keys(),
     ), required=False, tuning=True, description="the objective of a tuning problem"),
     Section("constraints", (
         Key.field(Constraints, "total_mass_max", quantity="damper_mass",

@@ -29,10 +29,10 @@ from typing import Any
 
 from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.model.dampers import Damper
+from railtune.objectives import OBJECTIVES, DecayPositions, Objective
+from railtune.objectives import objective as make_objective
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import SCHEMA
-from railtune.tuning.objectives import DecayPositions, Objective
-from railtune.tuning.objectives import objective as make_objective
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import (
     Constraints,
@@ -103,15 +103,20 @@ def tuning_spec(reader: Reader, data: Mapping, problem: Problem,
 def _objective(reader: Reader, data: Mapping, table: Mapping, problem: Problem) -> Objective:
     """Return the ``[objective]``: its kind over its band, with the kind's own options.
 
-    The ``noise`` objective sums the bands of ``[noise] band`` (which it needs),
-    and only the decay rate has a ``band_mean``.
+    An option key belongs to the kinds that declare it
+    (:func:`railtune.problemfile.schema.objective_keys`); the ``noise`` objective
+    sums the bands of ``[noise] band`` (which it needs).
     """
     kind, given = table["kind"], data.get("objective", {})
-    if "band_mean" in given and kind != "decay-rate":
-        raise ProblemFileError(f"{reader.source}: [objective] band_mean = "
-                               f"{given['band_mean']!r}: only kind = \"decay-rate\" combines "
-                               f"bands that way; remove band_mean")
-    options = {"band_mean": table["band_mean"]} if kind == "decay-rate" else {}
+    own = {f.name for f in OBJECTIVES[kind].options() if f.metadata.get("in_file", True)}
+    for name in sorted(set(given) - own):
+        owners = [k for k, cls in OBJECTIVES.items()
+                  if name in {f.name for f in cls.options() if f.metadata.get("in_file", True)}]
+        if owners:
+            kinds = " or ".join(f'"{k}"' for k in owners)
+            raise ProblemFileError(f"{reader.source}: [objective] {name} = {given[name]!r}: "
+                                   f"only kind = {kinds} takes it; remove {name}")
+    options = {name: table[name] for name in own}
     if kind == "noise":
         if problem.noise is None:
             raise ProblemFileError(f"{reader.source}: [objective] kind = \"noise\" needs a "

@@ -24,7 +24,7 @@ from railtune.analysis.decay import (
 from railtune.analysis.results import DecayRateResult, ReceptanceResult
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
-from railtune.tuning.objectives import KINDS, UNITS
+from railtune.objectives import OBJECTIVES
 from railtune.tuning.spec import TuningSpec
 
 if TYPE_CHECKING:  # the noise model loads with the first noise metric only
@@ -51,16 +51,16 @@ NOISE_CHANGE = "noise-change"
 """The metric of the rolling-noise change the damper buys, ``Delta L_A`` in dB(A)."""
 
 NOISE_RAIL, NOISE_RAIL_CHANGE = "noise-rail", "noise-rail-change"
-"""The rail's own ``L_WA`` and ``Delta L_A`` when ``[noise]`` describes more sources (the
+"""The rail's own ``L_WA`` and ``Delta L_A`` when the noise description has more sources (the
 ``noise`` and ``noise-change`` metrics are then the total's)."""
 
 NOISE_SOURCES = {"sleeper": "noise-sleeper", "wheel": "noise-wheel"}
-"""The metric of each other source's own ``L_WA`` when ``[noise]`` describes more than the
+"""The metric of each other source's own ``L_WA`` when the noise description has more than the
 rail."""
 
 DESIGNS = ("bare", "reference", "start", "tuned")
 """The designs of a comparison, in the order they are shown (``reference`` only with
-a ``[reference_damper]``)."""
+a reference damper)."""
 
 AT_BOUND_RTOL = 1e-3
 """How close to a bound a tuned variable counts as on it: 0.1 % of the bound for a
@@ -100,7 +100,7 @@ def metrics(spec: TuningSpec, damper: Damper | None,
     whole grid, by the bytes of their response positions (see
     :meth:`~railtune.tuning.spec.TuningSpec.kind_values`).
 
-    With a ``[noise]`` section (``spec.noise``), ``noise`` is the ``L_WA`` of its
+    With a noise description (``spec.noise``), ``noise`` is the ``L_WA`` of its
     sources (the rail's, or the total with the sleepers and the wheel; the
     loudest speed and scenario) and ``noise-change`` its change from the bare
     track, ``Delta L_A`` (the smallest reduction: the largest change; 0 for the
@@ -109,12 +109,12 @@ def metrics(spec: TuningSpec, damper: Damper | None,
     ``noise-rail-change`` are the rail's own, and ``noise-sleeper`` and
     ``noise-wheel`` the other sources' ``L_WA`` (:data:`NOISE_SOURCES`).
     """
-    kinds = [kind for kind in KINDS if kind != "noise"]
-    out = {kind: MetricRecord(value=value, units=UNITS[kind])
+    kinds = [kind for kind, cls in OBJECTIVES.items() if not cls.needs_noise]
+    out = {kind: MetricRecord(value=value, units=OBJECTIVES[kind].units)
            for kind, value in spec.kind_values(damper, kinds, aggregate="worst",
                                                known={0: known or {}}).items()}
     for name, value in _noise_values(spec, damper).items():
-        units = "dB(A)" if name in (NOISE_CHANGE, NOISE_RAIL_CHANGE) else UNITS["noise"]
+        units = "dB(A)" if name in (NOISE_CHANGE, NOISE_RAIL_CHANGE) else OBJECTIVES["noise"].units
         out[name] = MetricRecord(value=value, units=units)
     return out
 

@@ -16,10 +16,11 @@ import numpy as np
 
 from railtune.analysis.plotting import draw_solve_report, draw_tuning, new_report_axes
 from railtune.analysis.results import ReceptanceResult
-from railtune.core.errors import ConvergenceWarning, ProblemFileError, RailtuneError
+from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
+from railtune.objectives import Objective, WeightedSum
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -28,8 +29,8 @@ from railtune.tuning.comparison import (
     compare,
     metrics,
 )
-from railtune.tuning.nlp import NlpRun, TuningNlp, latin_hypercube
-from railtune.tuning.objectives import Objective, WeightedSum, WorkingSet
+from railtune.tuning.nlp import NlpRun, TuningNlp, form_of, latin_hypercube
+from railtune.tuning.nlp.working_set import violated_lines, working_lines
 from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
 from railtune.tuning.status import SUCCESS, Status
@@ -112,17 +113,22 @@ class StartRecord:
     Attributes
     ----------
     source : str
-        ``"relaxation"``, ``"given"``, or ``"multistart:<name>"`` (the start of
-        the best run: ``relaxation``, ``midpoint`` or ``sample-<i>``).
+        ``"relaxation"``, ``"given"``, ``"midpoint"`` (an objective without a
+        convex surrogate), or ``"multistart:<name>"`` (the start of the best
+        run: ``relaxation``, ``midpoint`` or ``sample-<i>``).
     damper : Damper
         The starting damper.
     objective : float
         The objective at the start, in the objective's units.
+    note : str
+        Why the start is not the one asked for (empty, and absent from the
+        JSON, when it is).
     """
 
     source: str
     damper: Damper
     objective: float
+    note: str = field(default="", metadata=_OMIT_EMPTY)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -229,7 +235,7 @@ class SolveResult:
         the range for a linear one (:func:`~railtune.tuning.comparison.at_bound`);
         empty when none is.
     comparison : Comparison or None
-        The bare track, the ``[reference_damper]`` (when given), the start and
+        The bare track, the reference damper (when given), the start and
         the tuned design side by side: every metric, natural frequencies, and
         per one-third-octave band over the objective band the insertion gain and
         the decay rate against the EN ISO 3095 limit (None only in a result
@@ -348,24 +354,36 @@ def _receptance(case: Case, damper: Damper | None, label: str) -> ReceptanceResu
                             force_x=case.force_x, values=values, label=label)
 
 
-def _starts(spec: TuningSpec) -> tuple[list[tuple[str, Damper]], RelaxationResult | None]:
-    """Return the named starting dampers and the relaxation result (or None)."""
+def _starts(spec: TuningSpec
+            ) -> tuple[list[tuple[str, Damper]], RelaxationResult | None, str]:
+    """Return the named starting dampers, the relaxation result (or None) and a note.
+
+    An objective without a convex surrogate is not relaxed: the relaxation's
+    start becomes the midpoint of the design box, and the note says why.
+    """
     how = spec.solver.start
     if how == "given":
-        return [("given", spec.given())], None
+        return [("given", spec.given())], None, ""
     from railtune.tuning.relaxation.relax import relax
+    from railtune.tuning.relaxation.surrogates import surrogate_of
 
-    if isinstance(spec.objective, WeightedSum):  # relax the heaviest term
-        heaviest = max(spec.objective.terms, key=lambda t: t[0])[1]
-        relaxation = relax(dataclasses.replace(spec, objective=heaviest))
+    relaxed = spec.objective
+    if isinstance(relaxed, WeightedSum):  # relax the heaviest term
+        relaxed = max(relaxed.terms, key=lambda t: t[0])[1]
+    relaxation, note = None, ""
+    if surrogate_of(relaxed) is None:
+        note = (f"the {relaxed.kind!r} objective has no convex surrogate: the relaxation "
+                f"was skipped and the NLP started from the midpoint of the design box")
+        starts = [("midpoint", spec.midpoint())]
     else:
-        relaxation = relax(spec)
-    starts = [("relaxation", relaxation.damper)]
+        relaxation = relax(dataclasses.replace(spec, objective=relaxed))
+        starts = [("relaxation", relaxation.damper)]
     if how == "multistart":
-        starts.append(("midpoint", spec.midpoint()))
+        if relaxation is not None:
+            starts.append(("midpoint", spec.midpoint()))
         for i, z in enumerate(latin_hypercube(len(spec.variables), max(spec.solver.starts - 2, 0))):
             starts.append((f"sample-{i + 1}", spec.damper_from_scaled(z)))
-    return starts, relaxation
+    return starts, relaxation, note
 
 
 # -- solving from one start ---------------------------------------------------------------
@@ -414,7 +432,7 @@ def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Da
     """Solve a peak on a working set of lines from ``start``, exact on every line.
 
     The first working set holds, per scenario, the lines of
-    :meth:`~railtune.tuning.objectives.Peak.working_lines` of ``start`` and
+    :func:`~railtune.tuning.nlp.working_set.working_lines` of ``start`` and
     the largest line of each point at ``reference`` (so that the NLP's
     reference is that of every line).  After each solve the numpy engine
     evaluates every line; the bound is the largest ``|alpha|^2`` on the working
@@ -426,11 +444,12 @@ def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Da
     lines are still violated and its status is iteration-limit).
     """
     peak = spec.objective
-    if not isinstance(peak, WorkingSet):
-        raise RailtuneError(f"a {peak.kind} objective has no working set of lines "
-                            f'(try [solver] epigraph_lines = "all")')
+    if not form_of(peak).epigraph:
+        raise RailtuneError(f"a {peak.kind} objective has no working set of lines; only an "
+                            f"epigraph (the peak) has one", field="solver.epigraph_lines",
+                            value="working-set")
     solver = spec.solver
-    working = {i: np.union1d(peak.working_lines(p), np.argmax(r, axis=0))
+    working = {i: np.union1d(working_lines(p), np.argmax(r, axis=0))
                for i, (p, r) in enumerate(zip(_line_powers(spec, start),
                                               _line_powers(spec, reference), strict=True))}
     z = spec.scaled(start)
@@ -448,7 +467,7 @@ def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Da
         bounds = [float(np.max(p[working[i]])) for i, p in enumerate(powers)]
         if spec.aggregate == "worst":
             bounds = [max(bounds)] * len(bounds)
-        violated = {i: np.setdiff1d(peak.violated_lines(p, b, WORKING_SET_RTOL), working[i])
+        violated = {i: np.setdiff1d(violated_lines(p, b, WORKING_SET_RTOL), working[i])
                     for i, (p, b) in enumerate(zip(powers, bounds, strict=True))}
         count = sum(v.size for v in violated.values())
         if not count or solves == WORKING_SET_ROUNDS:
@@ -464,7 +483,7 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     """Solve the NLP from every start, all normalised by the first start's values."""
     reference = starts[0][1]
     solver = spec.solver
-    if spec.objective.epigraph and solver.epigraph_lines == "working-set":
+    if form_of(spec.objective).epigraph and solver.epigraph_lines == "working-set":
         return [_working_set_solve(spec, reference, name, damper) for name, damper in starts]
     nlp = TuningNlp(spec, reference)
     out = []
@@ -480,7 +499,7 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
     A peak objective is solved on a working set of lines grown until no line
-    is violated (``[solver] epigraph_lines``; :func:`_working_set_solve`), so
+    is violated (the solver's ``epigraph_lines``; :func:`_working_set_solve`), so
     that its optimum is that of the epigraph on every line.
 
     Parameters
@@ -500,12 +519,12 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
 
     Raises
     ------
-    ProblemFileError
-        If the problem has nothing to tune.
+    RailtuneError
+        If the problem has nothing to tune, or its track is still to be calibrated.
     """
     if getattr(problem, "calibration", None) is not None:
-        raise ProblemFileError(
-            f"{problem.source}: calibrate first: its [measurement] and [support] ranges "
+        raise RailtuneError(
+            f"{problem.source}: calibrate first: its measurements and support ranges "
             f"describe a track still to be fitted; run railtune calibrate {problem.source} "
             f"--out fitted.toml, then railtune solve fitted.toml")
     spec = problem.tuning
@@ -514,11 +533,11 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
             objective.lines(scenario.case.frequency)
         spec = dataclasses.replace(spec, objective=objective)
     if spec is None:
-        raise ProblemFileError(
-            f"{problem.source}: nothing to tune: give some [damper] parameters as ranges, "
-            f"{{ min = ..., max = ... }} in the parameter's SI unit, and an [objective]")
+        raise RailtuneError(
+            f"{problem.source}: nothing to tune: give some damper parameters as ranges "
+            f"(min and max in the parameter's SI unit) and an objective")
     clock = time.perf_counter()
-    starts, relaxation = _starts(spec)
+    starts, relaxation, note = _starts(spec)
     relaxation_seconds = time.perf_counter() - clock
     runs = _runs(spec, starts)
     converged = [r for r in runs if r.status in SUCCESS and r.feasible]
@@ -545,7 +564,7 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
         damper=tuned,
         natural_frequencies_hz=tuple(float(f) for f in tuned.natural_frequencies()),
         start=StartRecord(source=source, damper=start_damper,
-                          objective=spec.value(start_damper)),
+                          objective=spec.value(start_damper), note=note),
         metrics=comparison.designs["tuned"].metrics,
         solver=SolverRecord(iterations=int(sum(r.iterations for r in runs)), seconds=seconds,
                             ipopt_status=run.ipopt_status, relaxation_seconds=relaxation_seconds,
@@ -564,7 +583,8 @@ def solve(problem: Problem, objective: Objective | WeightedSum | None = None) ->
         warnings.warn(f"{problem.name}: the peak's working set still had {best.violated} "
                       f"violated line(s) after {WORKING_SET_ROUNDS} NLP solves; the result is "
                       f"the last solve's, exact on its {best.working_set_lines[-1]} lines only "
-                      f'(try [solver] epigraph_lines = "all")', ConvergenceWarning, stacklevel=2)
+                      f'(try the solver option epigraph_lines = "all")', ConvergenceWarning,
+                      stacklevel=2)
     elif not result.converged:
         warnings.warn(f"{problem.name}: the solve did not converge (IPOPT status "
                       f"{run.ipopt_status}); the result is IPOPT's last iterate",

@@ -1,11 +1,10 @@
 """Tuning problems: design variables, scenarios, objective, constraints, solver options.
 
-A tuning problem is a :class:`~railtune.tuning.problem.Problem` whose ``[damper]`` gives
-some parameters as ranges (``k1 = { min = 1e6, max = 300e6 }``) and that has an
-``[objective]``.  This module holds the validated description and the numeric
-evaluation of a candidate damper (the numpy engine); :mod:`railtune.tuning.nlp` turns it
-into the CasADi/IPOPT program and :mod:`railtune.tuning.relaxation.relax` into the convex
-relaxation that starts it.
+A tuning problem is a :class:`~railtune.tuning.problem.Problem` whose damper has some
+parameters free between bounds and that has an objective.  This module holds the
+validated description and the numeric evaluation of a candidate damper (the numpy
+engine); :mod:`railtune.tuning.nlp` turns it into the CasADi/IPOPT program and
+:mod:`railtune.tuning.relaxation.relax` into the convex relaxation that starts it.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ from railtune.core.checks import check_fields, quantity_field
 from railtune.core.errors import RailtuneError, TrackTooShortError
 from railtune.model.case import Case
 from railtune.model.dampers import Damper, TrackDamper
-from railtune.tuning.objectives import BandPower, Criterion, Objective, WeightedSum, objective
+from railtune.objectives import BandPower, Criterion, Objective, WeightedSum, objective
 
 if TYPE_CHECKING:  # the noise model loads with the first noise calculation only
     from railtune.analysis.noise.model import NoiseBands, NoiseSpec
@@ -241,10 +240,10 @@ class TuningSpec:
     constraints : Constraints
     solver : SolverOptions
     noise : NoiseSpec, optional
-        The problem's ``[noise]`` section, so that every result reports the
+        The problem's rolling-noise description, so that every result reports the
         rolling noise (:func:`railtune.tuning.solve.metrics`).
     reference : Damper, optional
-        The ``[reference_damper]``: a product the tuned design is compared
+        The reference damper: a product the tuned design is compared
         against (:func:`railtune.tuning.comparison.compare`); never tuned.
     """
 
@@ -300,7 +299,7 @@ class TuningSpec:
         """Return the band's lines (Hz) and the receptances (m/N) an objective reads.
 
         The columns are the objective's response points
-        (:meth:`~railtune.tuning.objectives.Objective.response_points`): the
+        (:meth:`~railtune.objectives.base.Objective.response_points`): the
         scenario's, or for ``decay-rate`` the 29 EN 15461 positions from the force.
 
         Raises
@@ -363,9 +362,7 @@ class TuningSpec:
                 if key not in runs:
                     runs[key] = self._receptance(scenario, damper, leaf)
                 f, alpha = runs[key]
-            out[leaf] = BandPower(frequency=f, power=np.abs(alpha) ** 2,
-                                  spacing=case.track.spacing, contact=alpha[:, 0],
-                                  noise=scenario.noise)
+            out[leaf] = BandPower.of(f, alpha, case.track.spacing, scenario.noise)
         return out
 
     def scenario_value(self, scenario: Scenario, damper: TrackDamper | None,

@@ -1,7 +1,7 @@
 """The convex model of one trust-region step, solved by Clarabel, and cvxpy's status map.
 
-Each scenario contributes its objective's own convex surrogate
-(:meth:`railtune.tuning.objectives.Criterion.surrogate`) of the linearised
+Each scenario contributes its objective's convex surrogate
+(:mod:`railtune.tuning.relaxation.surrogates`) of the linearised
 receptance; this module adds the mass budget and the trust region and combines
 the scenarios.
 
@@ -11,24 +11,26 @@ at the current point, grown by every line whose linearised |alpha| at the
 model's solution exceeds its scenario's largest on the set, until none does.
 The model on fewer lines is a lower bound on the full one, attained at that
 solution, which is therefore optimal for the full model: the same step, with a
-cone for a few dozen lines instead of hundreds (on the paper's peak problem, a
-Clarabel solve took about 50 ms with all 381 lines and 7 ms with the 40 or so
-of the working set).
+cone for a few dozen lines instead of hundreds.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 import cvxpy as cp
 import numpy as np
 
+from railtune.core.errors import RailtuneError
 from railtune.tuning.relaxation.linearise import Linearisation
+from railtune.tuning.relaxation.surrogates import Surrogate, surrogate_of
 from railtune.tuning.spec import TuningSpec
 from railtune.tuning.status import SUCCESS, Status
 
-__all__ = ["STATUS_MAP", "StepSolution", "convex_status", "solve_step", "step_model"]
+__all__ = ["STATUS_MAP", "StepSolution", "convex_status", "solve_step", "step_model",
+           "surrogate_for"]
 
 STATUS_MAP = MappingProxyType({
     cp.OPTIMAL: Status.OPTIMAL,
@@ -47,15 +49,35 @@ def convex_status(status: str | None) -> Status:
     return Status.FAILED if status is None else STATUS_MAP.get(status, Status.FAILED)
 
 
+def surrogate_for(spec: TuningSpec) -> Surrogate:
+    """Return the convex surrogate of ``spec``'s objective (one objective, not a sum).
+
+    Raises
+    ------
+    RailtuneError
+        If the objective's kind has no registered surrogate.
+    """
+    objective = spec.single_objective()  # a weighted sum has no surrogate: say so first
+    surrogate = surrogate_of(objective)
+    if surrogate is None:
+        raise RailtuneError(
+            f"the {objective.kind!r} objective has no convex surrogate for the relaxation; "
+            f'start the NLP from the given values (start = "given") or the midpoint')
+    return surrogate
+
+
 def step_model(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, radius: float,
                mass: tuple[float, float], scale: float, offset: float
                ) -> tuple[cp.Problem, cp.Variable]:
-    """Return the trust-region step's convex model, in ``(merit - offset) / merit_unit``.
+    """Return the trust-region step's convex model, in ``(merit - offset) / unit``.
+
+    ``unit`` is the surrogate's (:func:`surrogate_for`): the receptance scale for
+    the peak and the band average, 1 otherwise.
 
     Parameters
     ----------
     spec : TuningSpec
-        The tuning problem; its objective gives each scenario's surrogate.
+        The tuning problem (one objective, with a convex surrogate).
     lins : list of Linearisation
         Each scenario's receptance, linear in the grid weights, scaled by ``1 / scale``.
     w_prev : ndarray, shape (n_grid,)
@@ -73,19 +95,21 @@ def step_model(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, 
     constraints = [cp.sum(w) >= mass[0], cp.sum(w) <= mass[1],
                    cp.norm1(w - w_prev) <= radius * mass[1]]
     values = []
+    objective, surrogate = spec.single_objective(), surrogate_for(spec)
     for lin in lins:
-        value, extra = spec.objective.surrogate(lin, w, scale, offset)
+        value, extra = surrogate.model(objective, lin, w, scale, offset)
         values.append(value)
         constraints += extra
+    total: Any  # a cvxpy expression (Python's sum of them types as a number)
     if len(values) == 1:
-        objective = values[0]
+        total = values[0]
     elif spec.aggregate == "mean":
-        objective = sum(values) / len(values)
+        total = sum(values) / len(values)
     else:  # worst: epigraph
         t = cp.Variable()
         constraints += [v <= t for v in values]
-        objective = t
-    return cp.Problem(cp.Minimize(objective), constraints), w
+        total = t
+    return cp.Problem(cp.Minimize(total), constraints), w
 
 
 WORKING_SET_START = 0.5
@@ -111,7 +135,7 @@ class StepSolution:
         True if the last solve ran to a status (False: its model was not DCP or
         the solver raised).
     value : float or None
-        The model's optimal value (``(merit - offset) / merit_unit``), if solved.
+        The model's optimal value (``(merit - offset) / unit``), if solved.
     weights : ndarray or None
         The model's grid weights, kg, if solved.
     solves : int
@@ -134,11 +158,12 @@ def solve_step(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, 
                mass: tuple[float, float], scale: float, offset: float) -> StepSolution:
     """Build and solve the step's model (:func:`step_model`) with Clarabel.
 
-    An epigraph objective is solved on a growing working set of lines (see the
-    module docstring); any other on all of them.
+    A surrogate that is a largest over lines (the peak's) is solved on a growing
+    working set of lines (see the module docstring); any other on all of them.
     """
     full = [np.arange(lin.frequency.size) for lin in lins]
-    if spec.objective.epigraph:
+    surrogate = surrogate_for(spec)
+    if surrogate.line_working_set:
         sets = []
         for lin in lins:
             start = lin.line_magnitudes(w_prev)
@@ -166,7 +191,7 @@ def solve_step(spec: TuningSpec, lins: list[Linearisation], w_prev: np.ndarray, 
         solved = status in SUCCESS
         w = np.asarray(variable.value, dtype=float) if solved else None
         grown = False
-        if w is not None and spec.objective.epigraph:  # w: the solution, when solved
+        if w is not None and surrogate.line_working_set:  # w: the solution, when solved
             for i, lin in enumerate(lins):
                 magnitude = lin.line_magnitudes(w)
                 largest = magnitude[sets[i]].max()

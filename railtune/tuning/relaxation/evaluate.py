@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from railtune.core.errors import RailtuneError
+from railtune.objectives import BandPower, Objective
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
 
@@ -86,7 +87,7 @@ def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
         track = dataclasses.replace(case.track, damper=damper)
         alpha = track.receptance(stacked, case.force_x, objective.response_points(case))
         alpha = alpha.reshape(len(dampers), f.size, -1)
-        values.append([objective.evaluate(f, a, case.track.spacing, scenario.noise)
+        values.append([objective.value(BandPower.of(f, a, case.track.spacing, scenario.noise))
                        for a in alpha])
     return np.array([objective.merit(objective.aggregate(list(v), spec.aggregate))
                      for v in zip(*values, strict=True)])
@@ -96,9 +97,8 @@ def linear_merits(spec: TuningSpec, lins: list[Linearisation], dampers: list,
                   chunk: int = 2_000_000) -> np.ndarray:
     """Return the merit of each of ``dampers`` on the linearised receptances (no engine run).
 
-    The candidates are evaluated as batches of samples
-    (:meth:`~railtune.tuning.objectives.Objective.values`) of at most about
-    ``chunk`` receptance entries each.
+    The candidates are evaluated as batches of samples (:func:`batch_values`) of at
+    most about ``chunk`` receptance entries each.
     """
     objective = spec.single_objective()
     if not dampers:
@@ -108,8 +108,22 @@ def linear_merits(spec: TuningSpec, lins: list[Linearisation], dampers: list,
         stiffness = stiffness_table(dampers, lin.frequency)
         size = max(1, chunk // lin.alpha.size)
         values.append(np.concatenate([
-            objective.evaluate_batch(lin.frequency, lin.receptance(stiffness[i:i + size]),
-                                     lin.spacing, lin.noise)
+            batch_values(objective, BandPower.of(lin.frequency,
+                                                 lin.receptance(stiffness[i:i + size]),
+                                                 lin.spacing, lin.noise))
             for i in range(0, len(dampers), size)]))
     return np.array([objective.merit(objective.aggregate(list(v), spec.aggregate))
                      for v in zip(*values, strict=True)])
+
+
+def batch_values(objective: Objective, sample: BandPower) -> np.ndarray:
+    """Return the value of each sample of a numpy batch, (n_samples, n_lines, n_points).
+
+    A ``batched`` objective takes the whole batch in one call of its value; any
+    other takes the samples one by one.
+    """
+    if objective.batched:
+        return np.asarray(objective.value(sample), dtype=float).reshape(sample.power.shape[0])
+    return np.array([float(objective.value(dataclasses.replace(
+        sample, power=p, contact=None if sample.contact is None else sample.contact[i])))
+        for i, p in enumerate(sample.power)])

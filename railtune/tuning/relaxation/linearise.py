@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from railtune.derivatives.sensitivity import receptance_sensitivity
+from railtune.objectives import BandPower
 from railtune.tuning.relaxation.grid import GridDamper, absorbers
 from railtune.tuning.spec import Scenario, TuningSpec
 
@@ -190,5 +191,6 @@ def true_merit(spec: TuningSpec, lins: list[Linearisation]) -> float:
     """Return the merit (:meth:`TuningSpec.merit`) of the linearisation point, from ``alpha``."""
     objective = spec.single_objective()
     return objective.merit(objective.aggregate(
-        [objective.evaluate(lin.frequency, lin.alpha, lin.spacing, lin.noise) for lin in lins],
+        [objective.value(BandPower.of(lin.frequency, lin.alpha, lin.spacing, lin.noise))
+         for lin in lins],
         spec.aggregate))

@@ -24,7 +24,7 @@ damper's dynamic stiffness instead:
    ``alpha ~ alpha_0 + (d alpha / d k_d) (k_d(w) - k_d(w_0))``, exactly
    differentiated by :func:`railtune.derivatives.sensitivity.receptance_sensitivity`.  Each
    objective gives its own convex surrogate of itself on the linearised
-   receptance (:meth:`railtune.tuning.objectives.Criterion.surrogate`): exact for
+   receptance (:mod:`railtune.tuning.relaxation.surrogates`): exact for
    the peak (second-order cones) and the band average (a Euclidean norm), a
    tangent majorant of the logarithm for the band level, and for the decay rate
    an upper bound on ``-DR`` built from the EN 15461 decay length (see each
@@ -91,7 +91,7 @@ import numpy as np
 
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
-from railtune.tuning.relaxation.convex import solve_step
+from railtune.tuning.relaxation.convex import solve_step, surrogate_for
 from railtune.tuning.relaxation.evaluate import linear_merits, true_merits
 from railtune.tuning.relaxation.grid import GridDamper, absorber_grid, mass_range
 from railtune.tuning.relaxation.linearise import linearise, true_merit
@@ -215,7 +215,8 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
         that defines none).
     """
     start = time.perf_counter()
-    objective = spec.single_objective()  # a weighted sum has no surrogate: say so first
+    surrogate = surrogate_for(spec)  # a weighted sum or a kind without one: say so first
+    objective = spec.single_objective()
     sign = -1.0 if objective.maximise else 1.0
     midpoint = project_into_box(spec, spec.midpoint())
     mid_merit = spec.merit(midpoint)  # also checks that the track holds the response points
@@ -230,7 +231,7 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
     scale = float(np.sqrt(np.mean(np.abs(lins[0].alpha) ** 2)))
     lins = [dataclasses.replace(lin, scale=scale) for lin in lins]
     merit = true_merit(spec, lins)
-    unit = objective.merit_unit(scale)
+    unit = surrogate.unit(scale)
 
     status, message = Status.FAILED, "no convex model was solved (steps = 0)"
     statuses, is_dcp, iterations, accepted, solves = [], True, 0, 0, 0
@@ -311,7 +312,7 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
         if not fallback:
             raise RailtuneError(
                 "the relaxation found no damper inside the design bounds that meets the "
-                "constraints; check [constraints] against the [damper] ranges")
+                "constraints; check the constraints against the damper's ranges")
         best_merit, _, best = fallback[0]
         notes.append("fallback: no mapped candidate was feasible; kept the best feasible of "
                      "the midpoint, the given start (as they are and repaired into the "

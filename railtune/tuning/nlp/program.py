@@ -19,37 +19,29 @@ engine's own per-frequency expression mapped over the lines
 (:func:`railtune.derivatives.symbolic.symbolic_receptance`), the reference the
 callback is tested against.  IPOPT's Hessian is its limited-memory
 quasi-Newton approximation, which needs no second derivatives.  For a smooth
-objective it keeps :data:`SMOOTH_HISTORY` updates instead of IPOPT's default 6:
-with at least as many pairs as design variables (up to 9 here) the BFGS model
-spans the whole curvature, and on ``tune-three-mass-nine-free`` IPOPT then
-needs 54 iterations instead of 190 (``tune-parallel-mass-budget``: 43 instead
-of 91) to the same optimum.  A line epigraph (the peak) keeps the default: its
-Lagrangian's curvature changes as lines enter and leave the active set, and
-old pairs then mislead (``tune-two-mass-six-free``: 134 iterations with 6,
-181 with 10, the 200-iteration limit with 20).  ``[solver] ipopt`` overrides
-either.
+objective it keeps :data:`SMOOTH_HISTORY` updates instead of IPOPT's default 6: with at
+least as many pairs as design variables the BFGS model spans the whole curvature.  An
+epigraph (the peak) keeps the default: its Lagrangian's curvature changes as lines enter
+and leave the active set, and old pairs then mislead.  The solver's IPOPT options
+override either.
 
 Scaling
 -------
-IPOPT sees each variable as z in [0, 1] (log for masses and stiffnesses) and
-each scenario's objective as the O(1) term its class defines from its value at
-the start (:meth:`~railtune.tuning.objectives.Criterion.nlp_term`): the peak
-through an epigraph ``|alpha_i|^2 / ref^2 <= tau`` (smooth, no max()), band
-averages as ``mean |alpha|^2 / ref^2``, band levels as ``(L - L_start) / 10 dB``,
-the decay rate as ``-DR / DR_start`` and a weighted sum as its merit over the
-start's.  Several scenarios combine as the worst (epigraph over scenarios) or
-the mean.  All scenarios share one reference, the worst scenario's start value
-(the peak: the largest over the scenarios), so the epigraph bounds the worst
-value and the mean is the mean of the values.
+IPOPT sees each variable as z in [0, 1] (log for masses and stiffnesses) and each
+scenario's objective as the O(1) term of the criterion's form
+(:mod:`railtune.tuning.nlp.forms`): the peak through an epigraph
+``|alpha_i|^2 / ref^2 <= tau`` (smooth, no max()), band averages as ``mean |alpha|^2 /
+ref^2``, levels as ``(L - L_start) / 10 dB``, any other value (the decay rate) as its
+merit over the start's.  Several scenarios combine as the worst (epigraph over
+scenarios) or the mean.
 
 Working set of lines
 --------------------
-An epigraph objective (the peak) may be built on a working set of each
-scenario's lines (``working_lines``): the NLP is then that of the scenarios on
-those lines only (the receptance is evaluated there and nowhere else), and its
-values are the largest over the working lines.  Whether that is the peak over
-all lines is checked outside, by :func:`railtune.tuning.solve.solve`, which
-grows the set until no line is violated.
+An epigraph (the peak) may be built on a working set of each scenario's lines
+(``working_lines``): the NLP is then that of the scenarios on those lines only, and its
+values are the largest over the working lines.  Whether that is the peak over all lines
+is checked outside, by :func:`railtune.tuning.solve.solve`, which grows the set until no
+line is violated.
 """
 
 from __future__ import annotations
@@ -70,8 +62,9 @@ from railtune.derivatives.callback import callback_receptance
 from railtune.derivatives.symbolic import symbolic_receptance
 from railtune.model.dampers import Damper
 from railtune.model.track import Track
+from railtune.objectives import BandPower, Objective
 from railtune.tuning.ipopt import run_ipopt
-from railtune.tuning.objectives import BandPower, Objective
+from railtune.tuning.nlp.forms import form_of
 from railtune.tuning.spec import Scenario, TuningSpec
 from railtune.tuning.status import Status
 
@@ -150,7 +143,7 @@ def _on_working_lines(spec: TuningSpec, working_lines: Mapping[int, np.ndarray] 
     if working_lines is None:
         return spec.scenarios
     criterion = spec.objective
-    if not criterion.epigraph:
+    if not form_of(criterion).epigraph:
         raise RailtuneError(f"working_lines: the {criterion.kind!r} objective is not an "
                             f"epigraph over lines; only an epigraph objective (the peak) has a "
                             f"working set: pass working_lines=None")
@@ -181,7 +174,7 @@ class TuningNlp:
     reference : damper
         The damper whose objective values normalise the NLP (usually the start).
     working_lines : mapping of int to ndarray of int, optional
-        For an epigraph objective (the peak): per scenario index, the indices
+        For an epigraph (the peak): per scenario index, the indices
         of the objective's lines the epigraph bounds (the working set); None
         (default) bounds every line.  The reference is then the largest value
         over the working lines at ``reference``.
@@ -204,6 +197,7 @@ class TuningNlp:
         z = ca.MX.sym("z", n)
         physical = {v.name: v.to_physical(z[i]) for i, v in enumerate(spec.variables)}
         criterion = spec.objective
+        form = form_of(criterion)
         scenarios = _on_working_lines(spec, working_lines)
         self._keep: list = []  # the callbacks inside the expressions must outlive them
         samples = [{leaf: _power(leaf, s, physical, evaluator, self._keep)
@@ -213,19 +207,18 @@ class TuningNlp:
         self._power = ca.Function("power", [z], [s[first].power for s in samples])
         self._values = ca.Function("values", [z], [criterion.measure(s) for s in samples])
         # each scenario's term, normalised by its value at the reference damper
-        values = [criterion.nlp_value(s) for s in samples]
+        values = [form.value(criterion, s) for s in samples]
         z_ref = spec.scaled(reference)
         at_ref = _evaluate(ca.Function("ref", [z], values), z_ref)
-        refs = criterion.nlp_references([_scalar_or_vector(v) for v in at_ref],
-                                        spec.aggregate == "worst")
-        terms = [criterion.nlp_term(v, r) for v, r in zip(values, refs, strict=True)]
+        refs = form.references(criterion, [_scalar_or_vector(v) for v in at_ref])
+        terms = [form.term(criterion, v, r) for v, r in zip(values, refs, strict=True)]
         self._terms = ca.Function("terms", [z], terms)
         constraints, lower, upper = [], [], []
         # the worst case or a largest-of-many objective: epigraph variables (one per
         # scenario for the mean of epigraphs)
         self._shared_tau = spec.aggregate == "worst"
         extra = 0
-        if criterion.epigraph or (self._shared_tau and len(terms) > 1):
+        if form.epigraph or (self._shared_tau and len(terms) > 1):
             taus = ca.MX.sym("tau", 1 if self._shared_tau else len(terms))
             for i, t in enumerate(terms):
                 tau = taus[0] if self._shared_tau else taus[i]
@@ -240,7 +233,7 @@ class TuningNlp:
         self._add_damper_constraints(physical, constraints, lower, upper)
         self.n = n
         self.extra = extra
-        self.ipopt_defaults = {} if criterion.epigraph else {
+        self.ipopt_defaults = {} if form.epigraph else {
             "limited_memory_max_history": SMOOTH_HISTORY}
         g = ca.vertcat(*constraints) if constraints else ca.MX(0, 1)
         self.lbg = np.concatenate(lower) if lower else np.zeros(0)
