@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 
 from railtune.analysis.bands import third_octave_bands
+from railtune.core.complexmath import SymComplex
 from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
 
@@ -127,7 +128,7 @@ class BandPower:
     frequency: np.ndarray
     power: Any
     spacing: float
-    contact: Any = None
+    contact: np.ndarray | SymComplex | None = None
     noise: NoiseBands | None = None
 
     @classmethod

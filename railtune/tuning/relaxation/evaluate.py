@@ -124,6 +124,7 @@ def batch_values(objective: Objective, sample: BandPower) -> np.ndarray:
     """
     if objective.batched:
         return np.asarray(objective.value(sample), dtype=float).reshape(sample.power.shape[0])
+    contact = None if sample.contact is None else np.asarray(sample.contact)
     return np.array([float(objective.value(dataclasses.replace(
-        sample, power=p, contact=None if sample.contact is None else sample.contact[i])))
+        sample, power=p, contact=None if contact is None else contact[i])))
         for i, p in enumerate(sample.power)])
