@@ -170,7 +170,7 @@ def test_solve_json_carries_every_record_field(solved):
                           "comparison"]
     assert data["status"] == "optimal" and data["converged"] is True
     assert set(data["objective"]) == _field_names(ObjectiveRecord) - {"terms"}  # none here
-    assert set(data["start"]) == _field_names(StartRecord)
+    assert set(data["start"]) == _field_names(StartRecord) - {"note"}  # none here
     assert set(data["solver"]) == _field_names(SolverRecord)
     assert data["solver"] == json.loads(json.dumps(dataclasses.asdict(solved.solver)))  # tuples
     assert data["metrics"] == {"band-level": {"value": -170.5, "units": "dB re 1 m/N"},
