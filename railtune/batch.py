@@ -48,7 +48,7 @@ from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_bytes_atomic, write_text_atomic
 from railtune.objectives import OBJECTIVES
 from railtune.objectives import objective as make_objective
-from railtune.tuning.status import SUCCEEDED
+from railtune.optim.status import SUCCEEDED
 
 if TYPE_CHECKING:  # each worker imports the solve when it runs
     from railtune.tuning.solve import SolveResult

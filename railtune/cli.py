@@ -34,11 +34,11 @@ from typing import TYPE_CHECKING, Any
 from railtune import __version__
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import save_figure_atomic
-from railtune.tuning.status import SUCCEEDED
+from railtune.optim.status import SUCCEEDED
 
 if TYPE_CHECKING:
     from railtune.analysis.noise.result import NoiseResult
-    from railtune.tuning.problem import Problem
+    from railtune.problem import Problem
 
 __all__ = ["BLAS_THREAD_VARIABLES", "main"]
 
@@ -443,14 +443,16 @@ def _decay_rate(args: argparse.Namespace) -> str:
     import numpy as np
 
     from railtune.analysis.compute import decay_rate
+    from railtune.problemfile.errors import in_file
 
     problem = _load(args)
     measured = None
     if args.measured:  # read first: a bad file is refused before any computing
-        from railtune.calibration.measurement import read_decay_rate
+        from railtune.calibration.measurements import read_decay_rate
 
         measured = read_decay_rate(args.measured)
-    result = decay_rate(problem)
+    with in_file(problem.source):
+        result = decay_rate(problem)
     bare = None
     if problem.track.damper is not None:
         bare = decay_rate(problem.track.bare(), frequency=problem.frequency,
@@ -487,9 +489,11 @@ def _decay_rate(args: argparse.Namespace) -> str:
 
 def _noise(args: argparse.Namespace) -> str:
     from railtune.analysis.noise.model import rolling_noise
+    from railtune.problemfile.errors import in_file
 
     problem = _load(args)
-    result = rolling_noise(problem)  # refuses a problem without [noise], saying what to add
+    with in_file(problem.source):  # refuses a problem without [noise], saying what to add
+        result = rolling_noise(problem)
     spec = problem.noise
     assert spec is not None
     if result.sources == ("rail",):
@@ -596,6 +600,8 @@ def _calibrate(args: argparse.Namespace) -> str:
 def _measurement_notes(problem: Problem) -> tuple[str, ...]:
     """Return the notes of the problem's measurements (rows ignored, datasets skipped)."""
     spec = problem.calibration
+    if spec is None:
+        return ()
     return tuple(n for m in (spec.decay_rate, spec.receptance) if m is not None
                  for n in m.notes)
 

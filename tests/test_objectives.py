@@ -37,6 +37,7 @@ from railtune.objectives import (
     WeightedSum,
     objective,
 )
+from railtune.optim.status import SUCCESS, Status
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.nlp import FORMS, TuningNlp, form_of
 from railtune.tuning.nlp.forms import SCALED, Level
@@ -46,7 +47,6 @@ from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
 from railtune.tuning.relaxation.surrogates import _DB, SURROGATES, Surrogate
 from railtune.tuning.solve import solve
-from railtune.tuning.status import SUCCESS, Status
 
 RECEPTANCE_KINDS = tuple(k for k, c in OBJECTIVES.items() if not c.needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""

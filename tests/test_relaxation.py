@@ -10,12 +10,12 @@ import pytest
 
 from railtune.model.dampers import OneMassDamper, TwoMassDamper
 from railtune.objectives import OBJECTIVES, BandPower
+from railtune.optim.status import Status
 from railtune.problemfile.builder import build_problem
 from railtune.tuning.relaxation import RelaxationResult, relax
 from railtune.tuning.relaxation.convex import step_model
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise
-from railtune.tuning.status import Status
 
 RECEPTANCE_KINDS = tuple(k for k, c in OBJECTIVES.items() if not c.needs_noise)
 """The kinds computed from receptances alone (noise needs a [noise] section)."""

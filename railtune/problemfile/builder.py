@@ -1,4 +1,4 @@
-"""Building a :class:`~railtune.tuning.problem.Problem` from a problem file (TOML).
+"""Building a :class:`~railtune.problem.Problem` from a problem file (TOML).
 
 A problem file names the rail, the support, an optional damper, the excitation
 and the frequency grid, and for a tuning problem the objective, constraints,
@@ -44,6 +44,9 @@ from railtune.model.presets import RAIL_PRESETS
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 from railtune.model.track import Track
+from railtune.optim.variables import DesignVariable
+from railtune.problem import Problem
+from railtune.problemfile.errors import in_file, in_section
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,
@@ -53,17 +56,15 @@ from railtune.problemfile.schema import (
     TUNING_SECTIONS,
     damper_keys,
     damper_model_key,
+    measurement_keys,
 )
 from railtune.problemfile.tuning import tuning_spec
-from railtune.tuning.problem import Problem
-from railtune.tuning.spec import DesignVariable, SolverOptions
 
 if TYPE_CHECKING:  # the calibration loads with a [measurement] section only
     from railtune.calibration.fit import CalibrationSpec
+    from railtune.calibration.measurements import Measurement
 
 __all__ = ["build_problem", "load_problem"]
-
-_T = TypeVar("_T")
 
 # [frequencies] scale -> line spacing
 _GRIDS: dict[str, Callable[[float, float, int], np.ndarray]] = {"linear": np.linspace,
@@ -123,10 +124,8 @@ def _damper(reader: Reader, data: Mapping, name: str = "damper"
     if "model" not in raw:
         raise reader.missing(f"[{name}] model", " or ".join(repr(m) for m in model_key.choices))
     cls = DAMPER_MODELS.lookup(reader.value(f"[{name}] model", model_key, raw["model"]))
-    try:
+    with in_section(reader.source, name):
         keys = damper_keys(cls, tuple(raw))
-    except RailtuneError as exc:
-        raise ProblemFileError(f"{reader.source}: [{name}]: {exc}") from None
     if name != "damper":
         for key in keys:
             if isinstance(raw.get(key.name), dict):
@@ -159,53 +158,49 @@ def _support_ranges(reader: Reader, data: Mapping, values: dict) -> tuple[Design
     return ranged
 
 
-CALIBRATION_TOL = 1e-6
-"""IPOPT's tolerance for a calibration unless ``[solver] tol`` says otherwise: the fit's
-gradient (dB^2 per unit of the scaled parameters) reaches round-off near 1e-8, where
-IPOPT's line search would spend hundreds of evaluations without moving."""
+def _measured(reader: Reader, table: Mapping, kind: str) -> Measurement | None:
+    """Return the measurement of ``kind`` in the file ``[measurement]`` names (None if absent)."""
+    from railtune.calibration.measurements import MEASUREMENTS
 
-
-def _measured(reader: Reader, table: Mapping, key: str, read: Callable[[Path], _T]) -> _T | None:
-    """Return the file ``[measurement] key`` names, read by ``read`` (None if not given)."""
-    if table[key] is None:
+    if table.get(kind) is None:
         return None
-    path = Path(table[key])
+    path = Path(table[kind])
     if not path.is_absolute():
         path = Path(reader.source).parent / path
     try:
-        return read(path)
+        return MEASUREMENTS.lookup(kind).read(path)
     except RailtuneError as exc:
-        raise reader.fail(f"[measurement] {key}", table[key], str(exc)) from None
+        raise reader.fail(f"[measurement] {kind}", table[kind], str(exc)) from None
 
 
 def _calibration(reader: Reader, data: Mapping, parameters: tuple[DesignVariable, ...]
                  ) -> CalibrationSpec:
     """Return the calibration the ``[measurement]`` section asks for, files read and checked."""
-    from railtune.calibration.fit import CalibrationSpec
-    from railtune.calibration.measurement import read_decay_rate, read_receptance
+    from railtune.calibration.fit import CalibrationSpec, FitOptions
+    from railtune.calibration.measurements import MEASUREMENTS
 
-    table = reader.section(data, SCHEMA["measurement"])
-    decay_rate = _measured(reader, table, "decay_rate", read_decay_rate)
-    receptance = _measured(reader, table, "receptance", read_receptance)
+    table = reader.section(data, SCHEMA["measurement"], measurement_keys())
+    measurements = {kind: m for kind in MEASUREMENTS
+                    if (m := _measured(reader, table, kind)) is not None}
     weights = table["weights"]
+    kinds = list(MEASUREMENTS)
     for name, weight in weights.items():
-        if name not in ("decay_rate", "receptance"):
+        if name not in MEASUREMENTS:
+            listed = " and ".join([", ".join(kinds[:-1]), kinds[-1]])
             raise reader.fail(f"[measurement] weights.{name}", weight,
-                              "unknown kind; the kinds are decay_rate and receptance")
+                              f"unknown kind; the kinds are {listed}")
         if isinstance(weight, bool) or not isinstance(weight, (int, float)) or \
                 not weight >= 0:
             raise reader.fail(f"[measurement] weights.{name}", weight,
                               "must be a number >= 0")
+    # the fit's options are the [solver] keys written (the schema fills tuning defaults)
     given = reader.section(data, SCHEMA["solver"]) if "solver" in data else {}
-    if "tol" not in data.get("solver", {}):  # a fit's residuals are dB: 1e-8 is round-off
-        given["tol"] = CALIBRATION_TOL
-    solver = SolverOptions(**given)
-    try:
-        return CalibrationSpec(parameters, decay_rate, receptance,
+    written = data.get("solver", {})
+    options = {f.name: given[f.name] for f in dataclasses.fields(FitOptions) if f.name in written}
+    with in_section(reader.source, "measurement"):
+        return CalibrationSpec(parameters, measurements,
                                {k: float(v) for k, v in weights.items()}, table["track"],
-                               solver, reader.source)
-    except RailtuneError as exc:
-        raise ProblemFileError(str(exc)) from None
+                               FitOptions(**options), reader.source)
 
 
 def _check_frequency_order(reader: Reader, grid: Mapping) -> None:
@@ -299,7 +294,7 @@ def _noise(reader: Reader, data: Mapping) -> NoiseSpec:
     values = reader.section(data, SCHEMA["noise"])
     speed = values["speed"]
     radiation = values["radiation_ratio"]
-    try:
+    with in_section(reader.source, "noise"):
         return NoiseSpec(
             speeds=tuple(speed) if isinstance(speed, list) else (speed,),
             roughness=_roughness(reader, values["roughness"]),
@@ -316,19 +311,12 @@ def _noise(reader: Reader, data: Mapping) -> NoiseSpec:
             wheel=_wheel(reader, values["wheel"], values["rail_share"]),
             sources=tuple(values["sources"]) if values["sources"] is not None else None,
         )
-    except RailtuneError as exc:
-        if isinstance(exc, ProblemFileError):
-            raise
-        raise ProblemFileError(f"{reader.source}: [noise]: {exc}") from None
 
 
 def _check_noise_grid(reader: Reader, noise: NoiseSpec, frequency: np.ndarray) -> None:
     """Refuse a frequency grid that does not span every band of ``[noise] band``."""
-    try:
+    with in_file(reader.source):
         check_grid(noise.bands, frequency)
-    except RailtuneError as exc:
-        raise ProblemFileError(f"{reader.source}: [noise] band = {list(noise.band)}: "
-                               f"{exc}") from None
 
 
 def build_problem(data: Mapping, source: str = "<memory>",
@@ -361,7 +349,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
         if section.required and section.name not in data:
             raise ProblemFileError(f"{source}: section {section.title} is missing")
 
-    try:
+    with in_section(source):  # component checks repeat ours; keep the file in the message
         rail = _rail(reader, data)
         sup = reader.section(data, SCHEMA["support"])
         spacing, sleepers = sup.pop("spacing"), sup.pop("sleepers")
@@ -369,10 +357,6 @@ def build_problem(data: Mapping, source: str = "<memory>",
         damper, variables = _damper(reader, data)
         track = Track(rail=rail, support=Support(**sup), spacing=spacing, sleepers=sleepers,
                       damper=damper)
-    except RailtuneError as exc:  # component checks repeat ours; keep the file in the message
-        if isinstance(exc, ProblemFileError):
-            raise
-        raise ProblemFileError(f"{source}: {exc}") from None
 
     exc_table = reader.section(data, SCHEMA["excitation"])
     force_x = _resolve_position(reader, "[excitation] force_at", exc_table["force_at"], track)
@@ -393,7 +377,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
     case = Case(track=track, force_x=force_x, response_x=response_x, frequency=frequency,
                 force_at=force_at)
     problem = Problem(name=top["name"], description=top["description"], case=case,
-                      source=source, data=data)
+                      source=source)
     if tuning_sections is None:
         return problem
     if "noise" in data:
@@ -405,12 +389,8 @@ def build_problem(data: Mapping, source: str = "<memory>",
     spec = tuning_spec(reader, data, problem, variables, tuning_sections,
                        rebuild=lambda merged, where: build_problem(merged, where, None))
     if spec is not None and "reference_damper" in tuning_sections:
-        try:
+        with in_section(source, "reference_damper"):
             reference, _ = _damper(reader, data, "reference_damper")
-        except RailtuneError as exc:
-            if isinstance(exc, ProblemFileError):
-                raise
-            raise ProblemFileError(f"{source}: [reference_damper]: {exc}") from None
         spec = dataclasses.replace(spec, reference=reference)
     return dataclasses.replace(problem, tuning=spec) if spec is not None else problem
 

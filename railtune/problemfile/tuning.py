@@ -31,16 +31,11 @@ from railtune.core.errors import ProblemFileError, RailtuneError
 from railtune.model.dampers import Damper
 from railtune.objectives import OBJECTIVES, DecayPositions, Objective
 from railtune.objectives import objective as make_objective
+from railtune.optim.variables import DesignVariable
+from railtune.problem import Problem
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import SCHEMA
-from railtune.tuning.problem import Problem
-from railtune.tuning.spec import (
-    Constraints,
-    DesignVariable,
-    Scenario,
-    SolverOptions,
-    TuningSpec,
-)
+from railtune.tuning.spec import Constraints, Scenario, SolverOptions, TuningSpec
 
 __all__ = ["tuning_spec"]
 

@@ -21,6 +21,8 @@ from railtune.core.files import csv_table, write_text_atomic
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
 from railtune.objectives import Objective, WeightedSum
+from railtune.optim.status import SUCCESS, Status
+from railtune.optim.variables import latin_hypercube
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -29,11 +31,10 @@ from railtune.tuning.comparison import (
     compare,
     metrics,
 )
-from railtune.tuning.nlp import NlpRun, TuningNlp, form_of, latin_hypercube
+from railtune.tuning.nlp import NlpRun, TuningNlp, form_of
 from railtune.tuning.nlp.working_set import violated_lines, working_lines
-from railtune.tuning.problem import Problem
 from railtune.tuning.spec import TuningSpec
-from railtune.tuning.status import SUCCESS, Status
+from railtune.tuning.tunable import TuningProblem
 
 if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses it
     from railtune.tuning.relaxation import RelaxationResult
@@ -495,7 +496,7 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     return out
 
 
-def solve(problem: Problem, objective: Objective | WeightedSum | None = None) -> SolveResult:
+def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
     A peak objective is solved on a working set of lines grown until no line

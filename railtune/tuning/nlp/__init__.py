@@ -12,8 +12,6 @@ from railtune.tuning.nlp.program import (
     SMOOTH_HISTORY,
     NlpRun,
     TuningNlp,
-    latin_hypercube,
 )
 
-__all__ = ["EVALUATORS", "FORMS", "SMOOTH_HISTORY", "Form", "NlpRun", "TuningNlp", "form_of",
-           "latin_hypercube"]
+__all__ = ["EVALUATORS", "FORMS", "SMOOTH_HISTORY", "Form", "NlpRun", "TuningNlp", "form_of"]
