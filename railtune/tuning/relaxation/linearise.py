@@ -151,8 +151,7 @@ def triangular_factor(rows: np.ndarray) -> np.ndarray:
     would only spoil the conic solver's scaling.  A tall matrix is factored in
     row blocks whose factors are stacked and factored again (the same R up to
     the signs of its rows): one QR of a tall block goes to OpenBLAS's threads,
-    which on a busy two-core machine were measured 10 to 400 times slower than
-    the blocks in turn.
+    which contend on blocks this small.
     """
     n = rows.shape[1]
     size = max(3 * n, 128)

@@ -303,8 +303,8 @@ def screen_candidates(spec: TuningSpec, grid_hz: np.ndarray, total: float, midpo
         targets = list(itertools.combinations(freqs, n))
     # the stiffnesses follow from the masses and the targets alone (the blocked-rail natural
     # frequencies are those of the undamped system), so each set is solved once and the
-    # loss-factor options are set on its solutions: on tune-three-mass-nine-free (loss
-    # factors free) that halves the screen's inverse eigenvalue solves
+    # loss-factor options are set on its solutions, so the inverse eigenvalue solves are not
+    # repeated per loss-factor option
     etas_options = eta_options(spec)
     out = []
     for m in masses:
