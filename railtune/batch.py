@@ -47,9 +47,9 @@ from typing import TYPE_CHECKING, Any
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import write_bytes_atomic, write_text_atomic
 from railtune.core.records import OMIT_EMPTY, Record
+from railtune.objectives import OBJECTIVES
+from railtune.objectives import objective as make_objective
 from railtune.optim.status import SUCCEEDED
-from railtune.tuning.objectives import KINDS
-from railtune.tuning.objectives import objective as make_objective
 
 if TYPE_CHECKING:  # each worker imports the solve when it runs
     from railtune.tuning.solve import SolveResult
@@ -268,8 +268,9 @@ def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | No
         unknown objective kind, or two files with the same name.
     """
     for name in objectives or ():
-        if name not in KINDS:
-            raise RailtuneError(f"--objectives: unknown kind {name!r}; use {', '.join(KINDS)}")
+        if name not in OBJECTIVES:
+            raise RailtuneError(f"--objectives: unknown kind {name!r}; use "
+                                f"{', '.join(OBJECTIVES)}")
     files: list[Path] = []
     for raw in paths:
         path = Path(raw)

@@ -74,17 +74,22 @@ class StartRecord:
     Attributes
     ----------
     source : str
-        ``"relaxation"``, ``"given"``, or ``"multistart:<name>"`` (the start of
-        the best run: ``relaxation``, ``midpoint`` or ``sample-<i>``).
+        ``"relaxation"``, ``"given"``, ``"midpoint"`` (an objective without a
+        convex surrogate), or ``"multistart:<name>"`` (the start of the best
+        run: ``relaxation``, ``midpoint`` or ``sample-<i>``).
     damper : Damper
         The starting damper.
     objective : float
         The objective at the start, in the objective's units.
+    note : str
+        Why the start is not the one asked for (empty, and absent from the
+        JSON, when it is).
     """
 
     source: str
     damper: Damper
     objective: float
+    note: str = field(default="", metadata=OMIT_EMPTY)
 
 
 @dataclass(frozen=True, kw_only=True)

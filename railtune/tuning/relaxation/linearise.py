@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from railtune.derivatives.sensitivity import receptance_sensitivity
+from railtune.objectives import BandPower
 from railtune.tuning.relaxation.grid import GridDamper, absorbers
 from railtune.tuning.spec import Scenario, TuningSpec
 
@@ -150,8 +151,7 @@ def triangular_factor(rows: np.ndarray) -> np.ndarray:
     would only spoil the conic solver's scaling.  A tall matrix is factored in
     row blocks whose factors are stacked and factored again (the same R up to
     the signs of its rows): one QR of a tall block goes to OpenBLAS's threads,
-    which on a busy two-core machine were measured 10 to 400 times slower than
-    the blocks in turn.
+    which contend on blocks this small.
     """
     n = rows.shape[1]
     size = max(3 * n, 128)
@@ -190,5 +190,6 @@ def true_merit(spec: TuningSpec, lins: list[Linearisation]) -> float:
     """Return the merit (:meth:`TuningSpec.merit`) of the linearisation point, from ``alpha``."""
     objective = spec.single_objective()
     return objective.merit(objective.aggregate(
-        [objective.evaluate(lin.frequency, lin.alpha, lin.spacing, lin.noise) for lin in lins],
+        [objective.value(BandPower.of(lin.frequency, lin.alpha, lin.spacing, lin.noise))
+         for lin in lins],
         spec.aggregate))
