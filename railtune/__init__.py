@@ -32,7 +32,7 @@ __version__ = "0.1.0"
 
 _EXPORTS: dict[str, str] = {
     "ConvergenceWarning": "railtune.core.errors",
-    "ProblemFileError": "railtune.core.errors",
+    "ProblemFileError": "railtune.problemfile.errors",
     "RailtuneError": "railtune.core.errors",
     "TrackTooShortError": "railtune.core.errors",
     "BeamTheory": "railtune.model.rail",
@@ -132,12 +132,7 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from railtune.analysis.noise.model import NoiseSpec, rolling_noise
     from railtune.analysis.noise.result import NoiseResult
     from railtune.analysis.results import DecayRateResult, ReceptanceResult
-    from railtune.core.errors import (
-        ConvergenceWarning,
-        ProblemFileError,
-        RailtuneError,
-        TrackTooShortError,
-    )
+    from railtune.core.errors import ConvergenceWarning, RailtuneError, TrackTooShortError
     from railtune.model.case import Case
     from railtune.model.dampers import (
         Mounting,
@@ -156,4 +151,5 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from railtune.problem import Problem
     from railtune.problemfile.builder import build_problem, load_problem
     from railtune.problemfile.calibration import CalibrationResult, calibrate
+    from railtune.problemfile.errors import ProblemFileError
     from railtune.tuning.solve import SolveResult, solve

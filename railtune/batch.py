@@ -587,8 +587,7 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
     was on reports failure (CasADi prints a ``KeyboardInterruptException``
     warning) and the solve goes on with its next start.  So once interrupted,
     the run is interrupted again every 0.03 s until the KeyboardInterrupt gets
-    out of it (0.6 s for a 20-start multistart, where one interrupt took 6 s);
-    a record made meanwhile is not kept.
+    out of it, however many starts remain; a record made meanwhile is not kept.
     """
     interrupted, finished = threading.Event(), threading.Event()
     repeater = threading.Thread(target=_interrupt_until, args=(finished,), daemon=True)

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import railtune
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError
 from railtune.derivatives import symbolic
 from railtune.model.dampers import (
     DAMPER_MODELS,
@@ -35,6 +35,7 @@ from railtune.model.dampers import (
     TwoMassDamper,
 )
 from railtune.problemfile.builder import build_problem
+from railtune.problemfile.errors import ProblemFileError
 
 BAND_LEVEL = (Path(__file__).resolve().parent.parent / "problems" / "tuning"
               / "tune-d595-band-level.toml")

@@ -15,9 +15,9 @@ from test_noise_objective import noise_data
 
 import railtune
 from railtune.cli import main
-from railtune.core.errors import ProblemFileError
 from railtune.objectives import BandPower
 from railtune.problemfile.builder import build_problem
+from railtune.problemfile.errors import ProblemFileError
 from railtune.tuning.nlp import TuningNlp
 from railtune.tuning.relaxation.grid import GridDamper
 from railtune.tuning.relaxation.linearise import linearise

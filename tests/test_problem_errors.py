@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 import railtune
-from railtune.core.errors import ProblemFileError, RailtuneError, TrackTooShortError
-from railtune.problemfile.errors import in_file, in_section, located
+from railtune.core.errors import RailtuneError, TrackTooShortError
+from railtune.problemfile.errors import ProblemFileError, in_file, in_section, located
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 

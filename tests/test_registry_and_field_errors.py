@@ -4,9 +4,9 @@ import pickle
 
 import pytest
 
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError
 from railtune.core.registry import Registry
-from railtune.problemfile.errors import in_file, located, where
+from railtune.problemfile.errors import ProblemFileError, in_file, located, where
 
 
 def test_registry_lookup_names_the_closest_and_all_entries():

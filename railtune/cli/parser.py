@@ -31,7 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
             "Receptance, decay rate and rolling noise of a discretely supported rail with rail "
             "dampers (Timoshenko rail on pad-sleeper-ballast supports, a one-mass, two-mass, "
             "three-mass or parallel damper at every mid-bay), and tuning of the damper. Each "
-            "command reads a TOML problem file; see README.md for the format."
+            "command reads a TOML problem file; its keys are in the documentation's "
+            "problem-file reference (docs/)."
         ),
     )
     parser.add_argument("--version", action="version", version=f"railtune {__version__}")

@@ -7,7 +7,7 @@ what to do; the command line prints it on one line and exits with status 2.
 
 from __future__ import annotations
 
-__all__ = ["ConvergenceWarning", "ProblemFileError", "RailtuneError", "TrackTooShortError"]
+__all__ = ["ConvergenceWarning", "RailtuneError", "TrackTooShortError"]
 
 
 class RailtuneError(ValueError):
@@ -41,10 +41,6 @@ def _rebuild(cls: type[RailtuneError], message: str, field: str | None,
     error = cls(message)
     error.field, error.value = field, value
     return error
-
-
-class ProblemFileError(RailtuneError):
-    """An invalid problem file: the message names the file, the section and key."""
 
 
 class TrackTooShortError(RailtuneError):

@@ -4,7 +4,7 @@ A problem file names the rail, the support, an optional damper, the excitation
 and the frequency grid, and for a tuning problem the objective, constraints,
 solver options and scenarios (the format: docs, "Problem-file reference").  Loading validates
 every key against the one table of :mod:`railtune.problemfile.schema`; anything
-wrong raises :class:`~railtune.core.errors.ProblemFileError` whose one-line message
+wrong raises :class:`~railtune.problemfile.errors.ProblemFileError` whose one-line message
 names the file, the section and key, the value, and what is allowed.  Unknown keys
 are errors, so a typo never becomes a default.  :func:`build_problem` works on the
 parsed TOML dictionary, so scenario overrides can be merged in and rebuilt.
@@ -37,7 +37,7 @@ from railtune.analysis.noise.radiation import (
 )
 from railtune.analysis.noise.roughness import ROUGHNESS_PRESETS, RoughnessSpectrum
 from railtune.analysis.noise.wheel import WHEEL_PRESETS, WheelTransfer
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
 from railtune.model.dampers import DAMPER_MODELS, Damper
 from railtune.model.presets import RAIL_PRESETS
@@ -46,7 +46,7 @@ from railtune.model.support import Support
 from railtune.model.track import Track
 from railtune.optim.variables import DesignVariable
 from railtune.problem import Problem
-from railtune.problemfile.errors import in_file, in_section
+from railtune.problemfile.errors import ProblemFileError, in_file, in_section
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,

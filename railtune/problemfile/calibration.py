@@ -23,7 +23,7 @@ import numpy as np
 from railtune.calibration.fit import Fit, fit
 from railtune.calibration.measurements import MEASUREMENTS
 from railtune.core.display import field_units, show
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
 from railtune.core.records import from_data, to_data
 from railtune.model.case import Case
@@ -32,7 +32,7 @@ from railtune.optim.status import SUCCESS, Status
 from railtune.problem import Problem
 from railtune.problemfile.builder import build_problem
 from railtune.problemfile.dump import dump_problem, problem_tables
-from railtune.problemfile.errors import in_section
+from railtune.problemfile.errors import ProblemFileError, in_section
 
 __all__ = ["CalibrationResult", "calibrate", "fitted_problem"]
 

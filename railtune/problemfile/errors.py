@@ -8,12 +8,34 @@ never names TOML syntax.  Here that path becomes ``file: [support] sleepers = 60
 from __future__ import annotations
 
 import contextlib
+import json
+import re
 from collections.abc import Iterator
+from typing import Any
 
-from railtune.core.errors import ProblemFileError, RailtuneError
-from railtune.problemfile.reader import quote_key, show_value
+from railtune.core.errors import RailtuneError
 
-__all__ = ["in_file", "in_section", "located", "where"]
+__all__ = ["ProblemFileError", "in_file", "in_section", "located", "quote_key", "show_value",
+           "where"]
+
+
+class ProblemFileError(RailtuneError):
+    """An invalid problem file: the message names the file, the section and key."""
+
+
+def show_value(value: Any) -> str:
+    """Return a value as an error message shows it: strings quoted, long ones cut."""
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, dict):
+        return "{...}"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def quote_key(name: str) -> str:
+    """Return a key as TOML would need it written: bare if it can be, else quoted."""
+    return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else json.dumps(name)
 
 
 def where(field: str) -> str:

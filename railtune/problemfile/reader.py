@@ -1,6 +1,6 @@
 """Validation of problem-file values against the schema, with one-line errors.
 
-Every error is a :class:`~railtune.core.errors.ProblemFileError` whose message
+Every error is a :class:`~railtune.problemfile.errors.ProblemFileError` whose message
 names the file, the section and key, the value, and what is allowed:
 ``case.toml: [support] pad_stiffness = 300.0: must lie between 1000 and 1e+12 N/m,
 ...``.  :class:`Reader` has one reader per key kind of
@@ -13,17 +13,15 @@ from __future__ import annotations
 
 import copy
 import difflib
-import json
 import math
-import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from railtune.core.errors import ProblemFileError
 from railtune.optim.variables import DesignVariable
+from railtune.problemfile.errors import ProblemFileError, quote_key, show_value
 from railtune.problemfile.schema import KEY_KINDS, Key, Section
 
-__all__ = ["Reader", "quote_key"]
+__all__ = ["Reader"]
 
 
 class Reader:
@@ -309,21 +307,6 @@ def _at(where: str, name: str) -> str:
 
 def _in(unit: str) -> str:
     return f" in {unit}" if unit else ""
-
-
-def show_value(value: Any) -> str:
-    """Return a value as an error message shows it: strings quoted, long ones cut."""
-    if isinstance(value, str):
-        return repr(value)
-    if isinstance(value, dict):
-        return "{...}"
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def quote_key(name: str) -> str:
-    """Return a key as TOML would need it written: bare if it can be, else quoted."""
-    return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else json.dumps(name)
 
 
 def _alternatives(choices: Sequence[str]) -> str:

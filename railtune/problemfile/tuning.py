@@ -27,12 +27,13 @@ import itertools
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from railtune.core.errors import ProblemFileError, RailtuneError
+from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
 from railtune.objectives import OBJECTIVES, DecayPositions, Objective
 from railtune.objectives import objective as make_objective
 from railtune.optim.variables import DesignVariable
 from railtune.problem import Problem
+from railtune.problemfile.errors import ProblemFileError
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import SCHEMA
 from railtune.tuning.spec import Constraints, Scenario, SolverOptions, TuningSpec

@@ -146,7 +146,7 @@ class SolveResult(Record):
         Keys ``problem``, ``status``, ``converged``, ``objective``, ``damper``
         (the damper's ``to_dict``), ``natural_frequencies_hz``, ``start``,
         ``metrics``, ``solver``, ``at_bound`` and ``comparison``, all in SI
-        units; see the README for the schema.
+        units (the user guide's "Reading a solve" describes them).
         """
         data = super().to_dict()
         return {"problem": data.pop("problem"), "status": data.pop("status"),
