@@ -13,6 +13,7 @@ receptance(problem)     -> ReceptanceResult (frequency Hz, x m, values m/N)
 decay_rate(problem)     -> DecayRateResult (EN 15461, dB/m per band)
 rolling_noise(problem)  -> NoiseResult (rail sound power per band, L_WA in dB(A))
 solve(problem)          -> SolveResult (tuned damper, status, metrics, receptances)
+tuned_problem(problem, result.damper) -> Problem (the tuned design, to analyse)
 calibrate(problem)      -> CalibrationResult (support fitted to a measured track; .problem)
 
 Components for use in code: Rail, Support, TwoMassDamper, OneMassDamper,
@@ -58,6 +59,7 @@ _EXPORTS: dict[str, str] = {
     "NoiseSpec": "railtune.analysis.noise.model",
     "rolling_noise": "railtune.analysis.noise.model",
     "Problem": "railtune.problem",
+    "tuned_problem": "railtune.problem",
     "SolveResult": "railtune.tuning.solve",
     "solve": "railtune.tuning.solve",
     "Status": "railtune.optim.status",
@@ -104,6 +106,7 @@ __all__ = [
     "receptance",
     "rolling_noise",
     "solve",
+    "tuned_problem",
 ]
 
 
@@ -148,7 +151,7 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from railtune.model.support import Support
     from railtune.model.track import Track
     from railtune.optim.status import Status
-    from railtune.problem import Problem
+    from railtune.problem import Problem, tuned_problem
     from railtune.problemfile.builder import build_problem, load_problem
     from railtune.problemfile.calibration import CalibrationResult, calibrate
     from railtune.problemfile.errors import ProblemFileError

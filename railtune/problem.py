@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -9,13 +10,14 @@ import numpy as np
 
 from railtune.analysis.noise.model import NoiseSpec
 from railtune.model.case import Case
+from railtune.model.dampers import Damper
 from railtune.model.track import Track
 from railtune.tuning.spec import TuningSpec
 
 if TYPE_CHECKING:  # the fit loads CasADi; a problem without a calibration does not need it
     from railtune.calibration.fit import CalibrationSpec
 
-__all__ = ["Problem"]
+__all__ = ["Problem", "tuned_problem"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,3 +76,29 @@ class Problem:
     def frequency(self) -> np.ndarray:
         """The case's frequency lines, Hz."""
         return self.case.frequency
+
+
+def tuned_problem(problem: Problem, damper: Damper) -> Problem:
+    """Return ``problem`` as a problem to analyse, with ``damper`` in place of its ranges.
+
+    The tuning (objective, constraints, scenarios, solver options, reference damper)
+    is dropped; the track, load case, grid and rolling-noise description stay, so
+    ``railtune.receptance``, ``decay_rate`` and ``rolling_noise`` of it analyse the
+    tuned design: ``tuned_problem(problem, railtune.solve(problem).damper)``.  A solve
+    result holds the problem's name, not the problem (its record is JSON, and the
+    tuning layer sits below the problem), which is why this function takes both.
+
+    Parameters
+    ----------
+    problem : Problem
+        The tuning problem (not changed).
+    damper : Damper
+        The damper to put at every mid-bay, e.g. a solve's tuned damper.
+
+    Returns
+    -------
+    Problem
+        A new problem without ``tuning``; :func:`railtune.problemfile.dump.dump_problem`
+        writes it as the file ``railtune solve --out-problem`` writes.
+    """
+    return dataclasses.replace(problem, case=problem.case.with_damper(damper), tuning=None)

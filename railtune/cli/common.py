@@ -24,7 +24,8 @@ PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", 
                 ".webp")
 """Image formats ``--plot`` writes, by suffix."""
 
-_OUTPUT_EXAMPLES = {"--out": "result.csv", "--plot": "plot.png", "--json": "fit.json"}
+_OUTPUT_EXAMPLES = {"--out": "result.csv", "--plot": "plot.png", "--json": "fit.json",
+                    "--out-problem": "tuned.toml"}
 
 
 def load(path: str) -> tuple[Problem, tuple[str, ...]]:
@@ -105,14 +106,15 @@ def check_outputs(args: argparse.Namespace) -> None:
     """Refuse unwritable outputs before any computing, so nothing partial is left.
 
     An output must name a file (not a folder) in an existing folder that can be
-    written; an existing file must be writable; ``--out``, ``--plot`` and
-    ``--json`` must differ.  The messages name the path as the user gave it.
+    written; an existing file must be writable; ``--out``, ``--plot``, ``--json``
+    and ``--out-problem`` must differ.  The messages name the path as the user gave it.
     ``batch`` and ``report`` check their own outputs, before any work.
     """
     if args.command in ("batch", "report"):
         return
     given = [(o, p) for o, p in (("--out", args.out), ("--plot", args.plot),
-                                 ("--json", getattr(args, "json", None))) if p]
+                                 ("--json", getattr(args, "json", None)),
+                                 ("--out-problem", getattr(args, "out_problem", None))) if p]
     for option, path in given:
         target = Path(path)
         parent = target.parent

@@ -98,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
         plot=("noise.png", "write a plot of the A-weighted band spectra, bare and with the "
                            "damper, with the dB(A) totals in the legend"),
     )
-    _command(
+    solve = _command(
         sub, "solve",
         summary="tune the damper of a tuning problem (CasADi NLP, IPOPT, convex-relaxation start)",
         description=(
@@ -120,6 +120,13 @@ def build_parser() -> argparse.ArgumentParser:
                            "with the PPR and the natural frequencies marked, for the bare track, "
                            "the reference, the start and the tuned design"),
     )
+    solve.add_argument(
+        "--out-problem", metavar="tuned.toml",
+        help="write the tuned problem file: the input with every range replaced by its "
+             "tuned value, without [objective], [constraints], [solver], [[scenarios]] and "
+             "[reference_damper], after a comment header with the objective, the status and "
+             "the date; receptance, decay-rate, noise and bloch analyse the tuned damper on "
+             "it (written also when the solve does not converge: the last iterate)")
     _command(
         sub, "bloch",
         summary="Bloch waves of the periodic track: propagation constants and decay (dB/m)",

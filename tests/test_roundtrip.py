@@ -1,0 +1,73 @@
+"""From a tuned result back to the analysis commands: the tuned problem, in Python and as a file."""
+
+import os
+import re
+import tomllib
+
+import numpy as np
+import pytest
+
+import railtune
+from railtune.cli import main
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+NOISE = "tuning/tune-d595-noise.toml"
+
+
+@pytest.fixture(scope="module")
+def tuned_noise(problems_dir, tmp_path_factory):
+    """Return the noise tuning, its solve and the file ``solve --out-problem`` wrote."""
+    folder = tmp_path_factory.mktemp("tuned")
+    source = problems_dir / NOISE
+    out = folder / "tuned.toml"
+    assert main(["solve", str(source), "--out-problem", str(out)]) == 0
+    problem = railtune.load_problem(source)
+    return problem, railtune.solve(problem), out
+
+
+def test_the_tuned_file_has_the_tuned_damper_and_no_tuning_sections(tuned_noise):
+    problem, result, out = tuned_noise
+    text = out.read_text()
+    tables = tomllib.loads(text)
+    assert not {"objective", "solver", "constraints", "scenarios",
+                "reference_damper"} & set(tables)
+    assert all(not isinstance(v, dict) for v in tables["damper"].values())  # no range left
+    assert tables["damper"]["k1"] == result.damper.k1
+    assert tables["damper"]["k2"] == result.damper.k2
+    head = text.split("\n\n")[0]
+    assert head.startswith(f"# Tuned by railtune solve from {problem.source} on ")
+    assert re.search(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC", head)
+    assert "objective noise over 125-5000 Hz" in head and "status optimal" in head
+    assert problem.tuning is not None  # the solve left the problem alone
+
+
+@pytest.mark.parametrize("command", ["receptance", "decay-rate", "noise", "bloch"])
+def test_every_analysis_command_runs_on_the_tuned_file(tuned_noise, command, capsys):
+    _, result, out = tuned_noise
+    assert main([command, str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "a tuning file" not in printed  # nothing is a range any more
+    if command == "receptance":
+        assert f"k2 = {result.damper.k2 / 1e6:.1f} MN/m" in printed
+
+
+def test_noise_on_the_tuned_file_gives_the_tuned_dba(tuned_noise):
+    _, result, out = tuned_noise
+    noise = railtune.rolling_noise(railtune.load_problem(out))
+    # the objective is the worst speed's L_WA of the tuned damper
+    assert result.objective.kind == "noise" and result.objective.aggregate == "worst"
+    np.testing.assert_allclose(noise.level_a.max(), result.objective.value, rtol=0, atol=1e-9)
+    assert noise.delta_a is not None
+    np.testing.assert_allclose(noise.delta_a.max(), result.metrics["noise-change"].value,
+                               rtol=0, atol=1e-9)
+
+
+def test_tuned_problem_in_python_is_the_tuned_file(tuned_noise):
+    problem, result, out = tuned_noise
+    tuned = railtune.tuned_problem(problem, result.damper)
+    assert tuned.tuning is None and tuned.noise is problem.noise
+    assert tuned.track.damper == result.damper
+    read = railtune.load_problem(out)
+    np.testing.assert_array_equal(railtune.receptance(tuned).values,
+                                  railtune.receptance(read).values)
