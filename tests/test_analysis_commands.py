@@ -33,8 +33,8 @@ def test_receptance_of_a_tuning_file_says_which_damper_values_it_used(problems_d
                           "k2 = { min = 1e6, max = 300e6, initial = 9e6 }"})
     assert main(["receptance", str(path)]) == 0
     text = capsys.readouterr().out
-    assert ("a tuning file: this analysis uses k1 = 17.32 MN/m (the midpoint of its range), "
-            "k2 = 9 MN/m (its initial value); railtune solve tunes them") in text
+    assert ("ranges analysed --at start: k1 = 17.32 MN/m (geometric midpoint of 1 ... 300 "
+            "MN/m, no initial), k2 = 9 MN/m (initial); railtune solve tunes the damper") in text
     assert "damper: m1 = 3.65 kg, m2 = 3.514 kg, k1 = 17.32 MN/m, k2 = 9 MN/m" in text
 
 
@@ -45,7 +45,7 @@ def test_receptance_of_an_analysis_file_prints_its_damper_only(problems_dir, tmp
     text = capsys.readouterr().out
     assert "damper: m1 = 3.65 kg, m2 = 3.514 kg, k1 = 50.63 MN/m, k2 = 5.617 MN/m" in text
     assert "natural frequencies (blocked rail) 189.8 Hz, 628.3 Hz" in text
-    assert "tuning file" not in text
+    assert "ranges analysed" not in text
 
 
 def test_receptance_plot_legend_and_marks(problems_dir):

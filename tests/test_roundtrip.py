@@ -71,3 +71,66 @@ def test_tuned_problem_in_python_is_the_tuned_file(tuned_noise):
     read = railtune.load_problem(out)
     np.testing.assert_array_equal(railtune.receptance(tuned).values,
                                   railtune.receptance(read).values)
+
+
+# -- an analysis of a file with ranges says which value it takes for each ----------------------
+
+
+def _with_initial(problems_dir, tmp_path):
+    """Return the noise tuning, coarse, with an ``initial`` for k2 only."""
+    text = (problems_dir / NOISE).read_text()
+    text = text.replace("count = 600", "count = 200").replace(
+        "k2 = { min = 1e6, max = 300e6 }", "k2 = { min = 1e6, max = 300e6, initial = 9e6 }")
+    path = tmp_path / "ranged.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("command", ["receptance", "decay-rate", "noise", "bloch"])
+def test_every_analysis_command_says_which_value_each_range_takes(problems_dir, tmp_path,
+                                                                  command, capsys):
+    path = _with_initial(problems_dir, tmp_path)
+    assert main([command, str(path)]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if "ranges" in line]
+    assert lines == ["ranges analysed --at start: k1 = 17.32 MN/m (geometric midpoint of 1 ... "
+                     "300 MN/m, no initial), k2 = 9 MN/m (initial); railtune solve tunes the "
+                     "damper"]
+    assert main([command, str(path), "--at", "midpoint"]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if "ranges" in line]
+    assert lines == ["ranges analysed --at midpoint: k1 = 17.32 MN/m (geometric midpoint of 1 "
+                     "... 300 MN/m), k2 = 17.32 MN/m (geometric midpoint of 1 ... 300 MN/m); "
+                     "railtune solve tunes the damper"]
+
+
+def test_at_chooses_the_damper_analysed(problems_dir, tmp_path):
+    from railtune.cli.common import at_ranges
+
+    problem = railtune.load_problem(_with_initial(problems_dir, tmp_path))
+    start, _ = at_ranges(problem, "start")
+    assert start is problem  # the loaded problem holds the initial values already
+    midpoint, _ = at_ranges(problem, "midpoint")
+    assert midpoint.track.damper == problem.tuning.midpoint()
+    assert midpoint.track.damper.k2 == pytest.approx(np.sqrt(1e6 * 300e6), rel=1e-12)
+    noise = railtune.rolling_noise(midpoint)
+    at_start = railtune.rolling_noise(problem)
+    assert not np.allclose(noise.level_a, at_start.level_a)  # k2 = 17.3 MN/m, not 9 MN/m
+
+
+def test_at_on_a_calibration_file_sets_the_support_ranges(problems_dir, capsys):
+    path = problems_dir / "calibration" / "site-a.toml"
+    assert main(["receptance", str(path), "--at", "midpoint"]) == 0
+    (line,) = [line for line in capsys.readouterr().out.splitlines() if "ranges" in line]
+    assert "pad_loss_factor = 0.325 (midpoint of 0.05 ... 0.6)" in line  # linear: arithmetic
+    assert "pad_stiffness = 316.2 MN/m (geometric midpoint of 50 ... 2000 MN/m)" in line
+    assert line.endswith("railtune calibrate fits the support, then railtune solve tunes the "
+                         "damper")
+
+
+@pytest.mark.parametrize("command", ["receptance", "decay-rate", "noise", "bloch"])
+def test_the_help_of_an_analysis_command_says_what_at_chooses(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--at {start,midpoint}" in text
+    assert "geometric (sqrt(min*max)) for stiffnesses and masses" in text
+    assert "--out-problem" in text

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output, warned
+from railtune.cli.common import file_output, load_at, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.core.errors import RailtuneError
     from railtune.problemfile.errors import in_file
 
-    problem, warnings = load(args.problem)
+    problem, warnings, used = load_at(args.problem, args.at)
     with warned(warnings), in_file(problem.source):
         waves = bloch_waves(problem.track, problem.frequency)
         try:
@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> CommandResult:
         except RailtuneError:
             decay = None  # a finite track too short for EN 15461: Bloch waves only
     lines = [f"{problem.name}: Bloch waves of the {problem.track.spacing:g} m bay, "
-             f"{waves.frequency.size} frequencies", *waves.summary().splitlines()]
+             f"{waves.frequency.size} frequencies", *used, *waves.summary().splitlines()]
     outputs = (*file_output(args.out, waves.to_csv),
                *plot_output(args.plot, lambda: waves.plot(decay=decay, title=problem.name)))
     return CommandResult(tuple(lines), outputs, warnings)

@@ -6,7 +6,7 @@ import argparse
 import contextlib
 import itertools
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -15,10 +15,11 @@ from railtune.core.errors import RailtuneError
 from railtune.core.files import save_figure_atomic
 
 if TYPE_CHECKING:
+    from railtune.optim.variables import DesignVariable
     from railtune.problem import Problem
 
-__all__ = ["PLOT_FORMATS", "check_outputs", "damper_lines", "file_output", "load",
-           "plot_output", "warned"]
+__all__ = ["AT_CHOICES", "PLOT_FORMATS", "at_ranges", "check_outputs", "damper_lines",
+           "file_output", "load", "load_at", "plot_output", "warned"]
 
 PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff",
                 ".webp")
@@ -40,6 +41,19 @@ def load(path: str) -> tuple[Problem, tuple[str, ...]]:
     return problem, tuple(damper_warnings(problem))
 
 
+def load_at(path: str, at: str) -> tuple[Problem, tuple[str, ...], tuple[str, ...]]:
+    """Return the problem to analyse with its ranges at ``at``, its warnings and the range line.
+
+    :func:`load`, then :func:`at_ranges`: the warnings are those of the damper analysed,
+    and the line (none without ranges) is the analysis command's to print.
+    """
+    from railtune.problemfile.builder import load_problem
+    from railtune.problemfile.plausibility import damper_warnings
+
+    problem, used = at_ranges(load_problem(path), at)
+    return problem, tuple(damper_warnings(problem)), used
+
+
 @contextlib.contextmanager
 def warned(warnings: tuple[str, ...]) -> Iterator[None]:
     """Let the warnings already given travel with an error raised in the block.
@@ -56,28 +70,81 @@ def warned(warnings: tuple[str, ...]) -> Iterator[None]:
         raise
 
 
-def damper_lines(problem: Problem) -> list[str]:
-    """Return what the analysis commands print of the damper they use.
+AT_CHOICES = ("start", "midpoint")
+"""What ``--at`` sets a range to: its ``initial`` value (the midpoint where it has none, as
+a solve's given start does), or the midpoint of every range."""
 
-    On a tuning file the damper's free parameters are set to their ``initial``
-    values or the midpoints of their ranges; the lines say which.
+
+def at_ranges(problem: Problem, at: str) -> tuple[Problem, tuple[str, ...]]:
+    """Return the problem with every range at the value ``--at`` chooses, and a line saying so.
+
+    The ranges are a tuning file's damper parameters and a calibration file's support
+    parameters.  The loaded problem holds them at ``initial`` or the midpoint already
+    (``start``); ``midpoint`` puts every one at the midpoint of its range: geometric
+    for a log-scaled variable (stiffness, mass), arithmetic for a linear one (loss
+    factor).  A file without ranges comes back as it is, without a line.
     """
+    import dataclasses
+
+    from railtune.core.display import field_units, quantity_unit
+    from railtune.model.dampers import Damper
+
+    case, damper = problem.case, problem.track.damper
+    parts: list[str] = []
+    then: list[str] = []
+    if problem.calibration is not None and problem.calibration.parameters:
+        variables = problem.calibration.parameters
+        fields: dict[str, Any] = _range_values(variables, field_units(type(case.track.support)),
+                                               at, parts)
+        track = case.track
+        case = dataclasses.replace(case, track=dataclasses.replace(
+            track, support=dataclasses.replace(track.support, **fields)))
+        then.append("railtune calibrate fits the support")
+    if problem.tuning is not None and problem.tuning.variables and isinstance(damper, Damper):
+        variables = problem.tuning.variables
+        units = {v.name: quantity_unit(damper.parameter_quantity(v.name)) for v in variables}
+        values = _range_values(variables, units, at, parts)
+        case = case.with_damper(problem.tuning.damper(values))
+        then.append("railtune solve tunes the damper")
+    if not parts:
+        return problem, ()
+    line = f"ranges analysed --at {at}: {', '.join(parts)}; {', then '.join(then)}"
+    if at == "start":  # the loaded problem holds these values already
+        return problem, (line,)
+    return dataclasses.replace(problem, case=case), (line,)
+
+
+def _range_values(variables: tuple[DesignVariable, ...], units: Mapping[str, str], at: str,
+                  parts: list[str]) -> dict[str, float]:
+    """Return each variable's value at ``at``; append to ``parts`` what it is and why."""
+    from railtune.core.display import show, show_number
+
+    values = {}
+    for v in variables:
+        unit = units.get(v.name, "")
+        midpoint = (f"{'geometric ' if v.log else ''}midpoint of "
+                    f"{show_number(v.lower, unit)} ... {show(v.upper, unit)}")
+        if at == "start" and v.initial is not None:
+            value, why = v.initial, "initial"
+        else:
+            value = v.midpoint
+            why = midpoint if at == "midpoint" else f"{midpoint}, no initial"
+        values[v.name] = value
+        parts.append(f"{v.name} = {show(value, unit)} ({why})")
+    return values
+
+
+def damper_lines(problem: Problem) -> list[str]:
+    """Return what ``receptance`` prints of the damper: its values, its natural frequencies."""
     from railtune.model.dampers import Damper
     from railtune.problemfile.plausibility import natural_frequencies
-    from railtune.tuning.summary import damper_line, parameter_text
+    from railtune.tuning.summary import damper_line
 
     damper = problem.track.damper
     if not isinstance(damper, Damper):  # none (a problem file's damper is a Damper)
         return []
-    lines = [f"damper: {damper_line(damper)}; natural frequencies (blocked rail) "
-             + ", ".join(f"{f:.1f} Hz" for f in natural_frequencies(damper))]
-    if problem.tuning is not None:
-        used = [f"{parameter_text(damper, v.name)} ("
-                + ("its initial value" if v.initial is not None else "the midpoint of its range")
-                + ")" for v in problem.tuning.variables]
-        lines.append(f"a tuning file: this analysis uses {', '.join(used)}; railtune solve "
-                     f"tunes them")
-    return lines
+    return [f"damper: {damper_line(damper)}; natural frequencies (blocked rail) "
+            + ", ".join(f"{f:.1f} Hz" for f in natural_frequencies(damper))]
 
 
 def file_output(path: str | None, write: Callable[[str], object]) -> tuple[Output, ...]:

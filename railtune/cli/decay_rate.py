@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output, warned
+from railtune.cli.common import file_output, load_at, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -15,7 +15,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.analysis.compute import decay_rate
     from railtune.problemfile.errors import in_file
 
-    problem, warnings = load(args.problem)
+    problem, warnings, used = load_at(args.problem, args.at)
     with warned(warnings), in_file(problem.source):
         measured = None
         if args.measured:  # read first: a bad file is refused before any computing
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> CommandResult:
                                                       hybrid.measured.tolist(), strict=True)),
                    "hybrid_db_per_m": dict(zip(hybrid.band.tolist(), hybrid.hybrid.tolist(),
                                                strict=True))}
-    lines = [f"{problem.name}: track decay rate, force at x0 = {problem.force_x:.4f} m",
+    lines = [f"{problem.name}: track decay rate, force at x0 = {problem.force_x:.4f} m", *used,
              *result.summary(bare=bare, columns=columns).splitlines()]
     if hybrid is not None:
         lines.append(f"hybrid = measured bare ({args.measured}) + (model with damper - model "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import file_output, load, plot_output, warned
+from railtune.cli.common import file_output, load_at, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -16,7 +16,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.core.errors import RailtuneError
     from railtune.problemfile.errors import in_file
 
-    problem, warnings = load(args.problem)
+    problem, warnings, used = load_at(args.problem, args.at)
     with warned(warnings), in_file(problem.source):
         result = rolling_noise(problem)  # refuses a problem without [noise], saying what to add
     spec = problem.noise
@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     what = "the rail" if result.sources == ("rail",) else f"the {', '.join(result.sources)}"
     lines = [f"{problem.name}: rolling noise of {what}, bands {result.band[0]:g}-"
              f"{result.band[-1]:g} Hz, roughness {spec.roughness.name}, contact at x0 = "
-             f"{problem.force_x:.4f} m", *result.summary().splitlines()]
+             f"{problem.force_x:.4f} m", *used, *result.summary().splitlines()]
     outputs = (*file_output(args.out, result.to_csv),
                *plot_output(args.plot, lambda: result.plot(title=problem.name)))
     return CommandResult(tuple(lines), outputs, warnings)

@@ -23,6 +23,20 @@ def _command(sub: Any, name: str, *, summary: str, description: str, out: tuple[
     return cmd
 
 
+def _at(cmd: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add ``--at``: the value an analysis takes for each range of a tuning or calibration file."""
+    cmd.add_argument(
+        "--at", choices=("start", "midpoint"), default="start",
+        help="on a file with ranges ({ min, max[, initial] }: a tuning file's damper, a "
+             "calibration file's support), the value analysed for each: 'start' (default) its "
+             "initial value, or the midpoint where it has none; 'midpoint' the midpoint of "
+             "every range, geometric (sqrt(min*max)) for stiffnesses and masses, which are "
+             "log-scaled, arithmetic for loss factors. One output line says which value each "
+             "range took. To analyse a tuned damper, railtune solve FILE --out-problem "
+             "tuned.toml and analyse tuned.toml")
+    return cmd
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``railtune`` argument parser: the options of every command, with their help."""
     parser = argparse.ArgumentParser(
@@ -52,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "a damper the bare track is overlaid and the damper's natural "
                        "frequencies are marked; the PPR is marked"),
     )
+    _at(rec)
     rec.add_argument(
         "--method", choices=("wave", "dense"), default="wave",
         help="solver: 'wave' (default) is railtune's wave engine, O(log N) per frequency; "
@@ -74,12 +89,13 @@ def build_parser() -> argparse.ArgumentParser:
         plot=("tdr.png", "write a plot of decay rate per band with the EN ISO 3095 limit; the "
                          "bare track is overlaid when the problem has a damper"),
     )
+    _at(tdr)
     tdr.add_argument(
         "--measured", metavar="tdr.csv",
         help="a site's measured bare-track decay rate (CSV band_hz,decay_rate_db_per_m): also "
              "report the hybrid prediction, measured + (model with damper - model bare), per "
              "band, next to the fully modelled one")
-    _command(
+    noise = _command(
         sub, "noise",
         summary="rolling noise radiated by the rail: L_WA in dB(A), bare and with the damper",
         description=(
@@ -127,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
              "[reference_damper], after a comment header with the objective, the status and "
              "the date; receptance, decay-rate, noise and bloch analyse the tuned damper on "
              "it (written also when the solve does not converge: the last iterate)")
-    _command(
+    bloch = _command(
         sub, "bloch",
         summary="Bloch waves of the periodic track: propagation constants and decay (dB/m)",
         description=(
@@ -142,6 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
         plot=("bloch.png", "write a plot of the decay of both Bloch waves against frequency "
                            "with the EN 15461 band decay rates"),
     )
+    _at(noise)
+    _at(bloch)
     cal = sub.add_parser(
         "calibrate", help="fit the track's [support] ranges to a [measurement]",
         description=(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railtune.cli.common import damper_lines, file_output, load, plot_output, warned
+from railtune.cli.common import damper_lines, file_output, load_at, plot_output, warned
 from railtune.cli.result import CommandResult
 
 __all__ = ["run"]
@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     from railtune.problemfile.errors import in_file
     from railtune.problemfile.plausibility import natural_frequencies
 
-    problem, warnings = load(args.problem)
+    problem, warnings, used = load_at(args.problem, args.at)
     track = problem.track
     with warned(warnings), in_file(problem.source):
         result = receptance(problem, method=args.method)
@@ -31,6 +31,7 @@ def run(args: argparse.Namespace) -> CommandResult:
         f"{problem.force_x:.4f} m, {result.x.size} response point(s)",
         f"bare-track pinned-pinned resonance (PPR): {ppr:.0f} Hz",
         *damper_lines(problem),
+        *used,
         *result.summary(bare=bare if damped else None, ppr_hz=ppr).splitlines(),
     ]
     natural = natural_frequencies(track.damper) if isinstance(track.damper, Damper) else None
