@@ -134,3 +134,61 @@ def test_the_help_of_an_analysis_command_says_what_at_chooses(command, capsys):
     assert "--at {start,midpoint}" in text
     assert "geometric (sqrt(min*max)) for stiffnesses and masses" in text
     assert "--out-problem" in text
+
+
+# -- every metric per scenario, and the objective's improvement -------------------------------
+
+
+def test_the_solve_record_has_every_noise_metric_per_speed(tuned_noise):
+    _, result, out = tuned_noise
+    noise = railtune.rolling_noise(railtune.load_problem(out))
+    per = result.to_dict()["metrics"]
+    assert per["noise"]["scenarios"] == dict(zip(["80 km/h", "120 km/h", "160 km/h"],
+                                                 noise.level_a.tolist(), strict=True))
+    assert per["noise-change"]["scenarios"] == dict(zip(["80 km/h", "120 km/h", "160 km/h"],
+                                                        noise.delta_a.tolist(), strict=True))
+    for kind in ("peak", "band-level", "decay-rate"):
+        assert per[kind]["value"] == max(per[kind]["scenarios"].values())  # one track
+    read = type(result).from_dict(result.to_dict())
+    assert read.metrics["noise"].scenarios == result.metrics["noise"].scenarios
+    assert read.summary() == result.summary()
+
+
+def test_the_summary_prints_the_metrics_per_speed_and_the_improvement(tuned_noise):
+    _, result, out = tuned_noise
+    noise = railtune.rolling_noise(railtune.load_problem(out))
+    bare = float(noise.level_a_bare.max())
+    assert result.objective.improvement == {"bare": pytest.approx(bare - result.objective.value,
+                                                                  abs=1e-9)}
+    assert result.objective.improvement_units == "dB(A)"
+    lines = result.summary().splitlines()
+    gain = bare - result.objective.value
+    assert f"improvement of the objective over the bare track: {gain:.1f} dB(A)" in lines
+    table = lines[lines.index("tuned design per scenario:") + 1:]
+    assert table[0].split() == ["metric", "80", "km/h", "120", "km/h", "160", "km/h"]
+    row = next(r for r in table if r.startswith("L_WA"))
+    assert row.split()[-3:] == [f"{v:.1f}" for v in noise.level_a]
+
+
+def test_scenarios_by_name_and_the_improvement_over_a_reference(problems_dir):
+    import dataclasses
+
+    problem = railtune.load_problem(problems_dir / "tuning" / "tune-robust-spacing.toml")
+    reference = problem.tuning.midpoint()
+    problem = dataclasses.replace(problem, tuning=dataclasses.replace(problem.tuning,
+                                                                      reference=reference))
+    result = railtune.solve(problem)
+    spec = problem.tuning
+    assert list(result.metrics["band-level"].scenarios) == [s.name for s in spec.scenarios]
+    for scenario in spec.scenarios:
+        alone = dataclasses.replace(spec, scenarios=(scenario,))
+        assert result.metrics["decay-rate"].scenarios[scenario.name] == pytest.approx(
+            alone.value(result.damper, "decay-rate"), rel=1e-12)
+    value = result.objective.value
+    assert result.objective.improvement == pytest.approx(
+        {"bare": spec.value(None) - value, "reference": spec.value(reference) - value},
+        abs=1e-9)
+    assert result.objective.improvement["reference"] > 0  # the tuned beats the box's midpoint
+    assert any(line.startswith("improvement of the objective over the bare track: ")
+               and "; over the reference damper: " in line and line.endswith(" dB")
+               for line in result.summary().splitlines())

@@ -121,9 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
             "Tune the damper parameters given as ranges in [damper] for the [objective] "
             "(peak, band-average, band-level, decay-rate over a band, or noise), over the "
             "[[scenarios]], subject to [constraints], started as [solver] start says. Prints a "
-            "summary in MN/m, kg and Hz: the tuned damper (a variable that ends on a bound is "
+            "summary in MN/m, kg and Hz: the objective's improvement over the bare track and "
+            "the [reference_damper], the tuned damper (a variable that ends on a bound is "
             "marked), every metric of the bare track, the [reference_damper] if given, the "
-            "start and the tuned design side by side, and per one-third-octave band the "
+            "start and the tuned design side by side, the tuned design's metrics per scenario "
+            "(per [noise] speed), and per one-third-octave band the "
             "insertion gain and the decay rate against the EN ISO 3095 limit. The status is "
             "'optimal' only for a converged, feasible solve."
         ),

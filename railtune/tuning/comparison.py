@@ -8,6 +8,7 @@ gain and the decay rate per one-third-octave band over the objective band.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -23,7 +24,8 @@ from railtune.analysis.decay import (
 )
 from railtune.analysis.results import DecayRateResult, ReceptanceResult
 from railtune.core.errors import RailtuneError
-from railtune.core.records import NOT_RECORDED
+from railtune.core.records import NOT_RECORDED, OMIT_EMPTY
+from railtune.model.case import Case
 from railtune.model.dampers import Damper
 from railtune.objectives import OBJECTIVES
 from railtune.tuning.spec import TuningSpec
@@ -67,7 +69,7 @@ log-scaled variable (masses, stiffnesses), 0.1 % of the range for a linear one
 
 @dataclass(frozen=True, kw_only=True)
 class MetricRecord:
-    """A design under one objective kind, worst case over the scenarios.
+    """A design under one objective kind, worst case over the scenarios, and per scenario.
 
     Attributes
     ----------
@@ -76,10 +78,15 @@ class MetricRecord:
         EN 15461 positions).
     units : str
         Units of ``value``.
+    scenarios : dict of str to float or None
+        The value in each scenario, by name: the tuning's scenarios, and for the
+        rolling-noise metrics each scenario at each train speed ("120 km/h", or
+        "<scenario> at 120 km/h"); empty in a record written before it was kept.
     """
 
     value: float | None
     units: str
+    scenarios: dict[str, float | None] = field(default_factory=dict, metadata=OMIT_EMPTY)
 
 
 def _delta_a(result: NoiseResult, total: bool) -> np.ndarray:
@@ -107,17 +114,54 @@ def metrics(spec: TuningSpec, damper: Damper | None,
     ``noise-wheel`` the other sources' ``L_WA`` (:data:`NOISE_SOURCES`).
     """
     kinds = [kind for kind, cls in OBJECTIVES.items() if not cls.needs_noise]
-    out = {kind: MetricRecord(value=value, units=OBJECTIVES[kind].units)
-           for kind, value in spec.kind_values(damper, kinds, aggregate="worst",
-                                               known={0: known or {}}).items()}
-    for name, value in _noise_values(spec, damper).items():
+    per = spec.scenario_kind_values(damper, kinds, known={0: known or {}})
+    names = [scenario.name for scenario in spec.scenarios]
+    out = {}
+    for kind, values in per.items():
+        value = None if values is None else _worst(OBJECTIVES[kind].maximise, values)
+        by_name: dict[str, float | None] = dict.fromkeys(names)
+        if values is not None:
+            by_name.update(zip(names, values, strict=True))
+        out[kind] = MetricRecord(value=value, units=OBJECTIVES[kind].units, scenarios=by_name)
+    for name, (value, by_speed) in _noise_values(spec, damper).items():
         units = "dB(A)" if name in (NOISE_CHANGE, NOISE_RAIL_CHANGE) else OBJECTIVES["noise"].units
-        out[name] = MetricRecord(value=value, units=units)
+        out[name] = MetricRecord(value=value, units=units, scenarios=by_speed)
     return out
 
 
-def _noise_values(spec: TuningSpec, damper: Damper | None) -> Mapping[str, float | None]:
-    """Return the noise metrics of :func:`metrics` by name, in order (None: not computable)."""
+def _worst(maximise: bool, values: list[float]) -> float:
+    """Return the worst of the per-scenario values, as ``Objective.aggregate`` does."""
+    return float(min(values) if maximise else max(values))
+
+
+def _speed_names(spec: TuningSpec, cases: list[Case], speeds: tuple[float, ...]
+                 ) -> list[list[str]]:
+    """Return the name of each case at each speed: the noise objective's scenario names.
+
+    The noise objective has a scenario per case and speed, named so already; otherwise
+    "120 km/h" for a single case and "<scenario> at 120 km/h" for several.
+    """
+    out = []
+    for case in cases:
+        mine = [s for s in spec.scenarios if s.case is case]
+        row = []
+        for speed in speeds:
+            named = [s.name for s in mine if s.noise is not None and s.noise.speed_kmh == speed]
+            if named:
+                row.append(named[0])
+            else:
+                row.append(f"{speed:g} km/h" if len(cases) == 1
+                           else f"{mine[0].name} at {speed:g} km/h")
+        out.append(row)
+    return out
+
+
+def _noise_values(spec: TuningSpec, damper: Damper | None
+                  ) -> Mapping[str, tuple[float | None, dict[str, float | None]]]:
+    """Return the noise metrics of :func:`metrics` by name, in order: worst, and per speed.
+
+    None where not computable.
+    """
     noise = spec.noise
     total = noise is not None and noise.summed_sources != ("rail",)
     others = [name for name in noise.summed_sources if name != "rail"] if noise else []
@@ -125,29 +169,38 @@ def _noise_values(spec: TuningSpec, damper: Damper | None) -> Mapping[str, float
     if total:
         names += [NOISE_RAIL, NOISE_RAIL_CHANGE, *(NOISE_SOURCES[name] for name in others)]
     if noise is None:
-        return dict.fromkeys(names)
+        return {name: (None, {}) for name in names}
     from railtune.analysis.noise import rolling_noise
 
-    cases = {id(s.case): s.case for s in spec.scenarios}.values()
+    cases = list({id(s.case): s.case for s in spec.scenarios}.values())
+    labels = [label for row in _speed_names(spec, cases, noise.speeds) for label in row]
     try:
         results = [rolling_noise(case.with_damper(damper), noise) for case in cases]
     except RailtuneError:
-        return dict.fromkeys(names)
+        return {name: (None, dict.fromkeys(labels)) for name in names}
 
-    def worst(per_result: Callable[[NoiseResult], np.ndarray]) -> float:
-        return max(float(np.max(per_result(r))) for r in results)
+    def worst(per_result: Callable[[NoiseResult], np.ndarray]
+              ) -> tuple[float, dict[str, float | None]]:
+        values = [float(v) for r in results for v in np.asarray(per_result(r)).ravel()]
+        return (max(float(np.max(per_result(r))) for r in results),
+                dict(zip(labels, values, strict=True)))
 
-    def change(summed: bool) -> float:
-        return 0.0 if damper is None else worst(lambda r: _delta_a(r, summed))
+    def change(summed: bool) -> tuple[float, dict[str, float | None]]:
+        if damper is None:
+            return 0.0, dict.fromkeys(labels, 0.0)
+        return worst(lambda r: _delta_a(r, summed))
 
     if not total:
         return {"noise": worst(lambda r: r.level_a), NOISE_CHANGE: change(False)}
     values = {"noise": worst(lambda r: r.level_a_total()), NOISE_CHANGE: change(True),
               NOISE_RAIL: worst(lambda r: r.level_a), NOISE_RAIL_CHANGE: change(False)}
     for name in others:
-        values[NOISE_SOURCES[name]] = max(float(np.max(r.source_level_a(name)))
-                                          for r in results)
+        values[NOISE_SOURCES[name]] = worst(functools.partial(_source_level_a, source=name))
     return values
+
+
+def _source_level_a(result: NoiseResult, source: str) -> np.ndarray:
+    return result.source_level_a(source)
 
 
 def at_bound(spec: TuningSpec, damper: Damper) -> dict[str, str]:

@@ -56,6 +56,15 @@ class ObjectiveRecord:
         How many scenarios were combined (1 in a record written before it said).
     terms : tuple of TermRecord
         The terms of a weighted sum; empty (and absent from the JSON) otherwise.
+    improvement : dict of str to float
+        How much better the tuned design is than the bare track (``"bare"``) and
+        the reference damper (``"reference"``, when given) under this objective,
+        aggregated as ``value``, in ``improvement_units`` (positive: better).  A
+        level in dB is the difference of the levels; a receptance in m/N the ratio
+        in dB, ``20 lg(other / tuned)``; a decay rate the difference in dB/m.
+        Empty for a weighted sum (whose value has no units to compare in).
+    improvement_units : str
+        Units of ``improvement``: ``"dB"``, ``"dB(A)"`` or ``"dB/m"``.
     """
 
     kind: str
@@ -65,6 +74,8 @@ class ObjectiveRecord:
     aggregate: str
     scenarios: int = 1
     terms: tuple[TermRecord, ...] = field(default=(), metadata=OMIT_EMPTY)
+    improvement: dict[str, float] = field(default_factory=dict, metadata=OMIT_EMPTY)
+    improvement_units: str = field(default="", metadata=OMIT_EMPTY)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -7,7 +7,7 @@ import json
 import os
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -245,12 +245,36 @@ class SolveResult(Record):
 def _objective_record(spec: TuningSpec, value: float) -> ObjectiveRecord:
     objective = spec.objective
     terms: tuple[TermRecord, ...] = ()
+    improvement: dict[str, float] = {}
+    units = ""
     if isinstance(objective, WeightedSum):
         terms = tuple(TermRecord(weight=w, kind=t.kind, band_hz=t.band)
                       for w, t in objective.terms)
+    else:
+        others = {"bare": spec.value(None)}
+        if spec.reference is not None:
+            others["reference"] = spec.value(spec.reference)
+        units, better = _improvement(objective)
+        improvement = {name: better(other, value) for name, other in others.items()}
     return ObjectiveRecord(kind=objective.kind, value=value, units=objective.units,
                            band_hz=objective.band, aggregate=spec.aggregate,
-                           scenarios=len(spec.scenarios), terms=terms)
+                           scenarios=len(spec.scenarios), terms=terms,
+                           improvement=improvement, improvement_units=units)
+
+
+def _improvement(objective: Objective) -> tuple[str, Callable[[float, float], float]]:
+    """Return the units of an improvement under ``objective`` and ``better(other, tuned)``.
+
+    A level (dB re ..., dB(A) re ...) improves by its difference, a receptance
+    (m/N) by the ratio in dB, a decay rate (dB/m, maximised) by its increase.
+    """
+    units = objective.units
+    if units == "m/N":
+        return "dB", lambda other, tuned: float(20 * np.log10(other / tuned))
+    shown = units.split(" re ")[0]
+    if objective.maximise:
+        return shown, lambda other, tuned: float(tuned - other)
+    return shown, lambda other, tuned: float(other - tuned)
 
 
 def _receptance(case: Case, damper: Damper | None, label: str) -> ReceptanceResult:

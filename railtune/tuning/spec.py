@@ -358,6 +358,17 @@ class TuningSpec:
         a kind reading those positions takes its lines from them (the engine
         computes each line on its own, so the numbers are the same).
         """
+        per = self.scenario_kind_values(damper, kinds, known)
+        return {kind: None if values is None else self._objective(kind).aggregate(
+                    values, aggregate or self.aggregate) for kind, values in per.items()}
+
+    def scenario_kind_values(self, damper: DynamicStiffness | None, kinds: Sequence[str],
+                             known: Mapping[int, Mapping[bytes, np.ndarray]] | None = None
+                             ) -> dict[str, list[float] | None]:
+        """Return each of ``kinds`` per scenario, in scenario order; None where not computable.
+
+        What :meth:`kind_values` aggregates (its ``known`` too).
+        """
         criteria = {kind: self._objective(kind) for kind in kinds}
         per: dict[str, list[float] | None] = {kind: [] for kind in kinds}
         for index, scenario in enumerate(self.scenarios):
@@ -372,8 +383,7 @@ class TuningSpec:
                     collected.append(float(criterion.measure(samples)))
                 except RailtuneError:
                     per[kind] = None
-        return {kind: None if values is None else criteria[kind].aggregate(
-                    values, aggregate or self.aggregate) for kind, values in per.items()}
+        return per
 
     def merit(self, damper: DynamicStiffness | None, kind: str | None = None) -> float:
         """Return the value to minimise: the objective, negated where it is maximised."""

@@ -6,13 +6,20 @@ The numbers are those of :class:`~railtune.tuning.solve.SolveResult` (SI);
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Protocol
 
 from railtune.core.display import display_unit, quantity_unit, show, show_number
 from railtune.core.errors import RailtuneError
 from railtune.model.dampers import Damper
 from railtune.optim.status import Status
-from railtune.tuning.comparison import NOISE_CHANGE, NOISE_RAIL, NOISE_RAIL_CHANGE, Comparison
+from railtune.tuning.comparison import (
+    NOISE_CHANGE,
+    NOISE_RAIL,
+    NOISE_RAIL_CHANGE,
+    Comparison,
+    MetricRecord,
+)
 from railtune.tuning.records import ObjectiveRecord, SolverRecord, StartRecord
 
 
@@ -75,6 +82,38 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
             for r in [header, *rows]]
 
 
+_IMPROVED_OVER = {"bare": "the bare track", "reference": "the reference damper"}
+
+
+def _improvement_lines(objective: ObjectiveRecord) -> list[str]:
+    """Return the line of the objective's improvement over the bare track and the reference."""
+    if not objective.improvement:
+        return []
+    units = objective.improvement_units
+    return ["improvement of the objective over " + "; over ".join(
+        f"{_IMPROVED_OVER.get(name, name)}: {show_number(value, units)} {units}"
+        for name, value in objective.improvement.items())]
+
+
+def _scenario_lines(metrics: Mapping[str, MetricRecord]) -> list[str]:
+    """Return the tuned design's metrics per scenario (per speed): a table per set of names.
+
+    A metric over one scenario only is its worst case, in the table of designs already.
+    """
+    groups: dict[tuple[str, ...], list[str]] = {}
+    for kind, metric in metrics.items():
+        names = tuple(metric.scenarios)
+        if len(names) > 1 and any(v is not None for v in metric.scenarios.values()):
+            groups.setdefault(names, []).append(kind)
+    lines = []
+    for names, kinds in groups.items():
+        rows = [[f"{_METRIC_TITLES.get(kind, kind)} ({display_unit(metrics[kind].units)})",
+                 *(show_number(metrics[kind].scenarios[n], metrics[kind].units) for n in names)]
+                for kind in kinds]
+        lines += ["", "tuned design per scenario:", *_table(["metric", *names], rows)]
+    return lines
+
+
 def _bounds_lines(result: SolveRecord) -> list[str]:
     damper = result.damper
     return [f"  {parameter_text(damper, name)} ({side} bound)"
@@ -100,6 +139,7 @@ def solve_summary(result: SolveRecord, scenarios: int) -> list[str]:
         f"objective {obj.kind} over {obj.band_hz[0]:g}-{obj.band_hz[1]:g} Hz "
         f"({obj.aggregate} of {scenarios} scenario(s)): {show(obj.value, obj.units)} "
         f"(start {result.start.source}: {show(result.start.objective, obj.units)})",
+        *_improvement_lines(obj),
         f"tuned damper: {damper_line(result.damper)}",
         *(["on a bound:", *_bounds_lines(result)] if result.at_bound else []),
         "natural frequencies (blocked rail): "
@@ -123,6 +163,7 @@ def solve_summary(result: SolveRecord, scenarios: int) -> list[str]:
                  *(", ".join(show_number(f, "Hz") for f in designs[n].natural_frequencies_hz)
                    or "-" for n in names)])
     lines += ["", *_table(["metric", *(DESIGN_TITLES[n] for n in names)], rows)]
+    lines += _scenario_lines(designs["tuned"].metrics)
 
     bands = comparison.bands
     header = ["band (Hz)", "gain vs bare (dB)"]
