@@ -10,9 +10,16 @@ is left as it is.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:  # matplotlib and the results load with the first figure only
+    from matplotlib.axes import Axes
+
+    from railtune.analysis.bloch import BlochWaves
+    from railtune.analysis.noise.result import NoiseResult
+    from railtune.analysis.results import DecayRateResult, ReceptanceResult
 
 __all__ = [
     "PPR_WIDTH_HZ",
@@ -102,8 +109,9 @@ def _mark_frequencies(ax: Any, frequencies: Any, label: str, **style: Any) -> No
         ax.add_collection(marks, autolim=False)
 
 
-def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | None = None,
-                    natural_hz: Any = None, title: str = "") -> Any:
+def draw_receptance(ax: Axes, result: ReceptanceResult, *,
+                    bare: ReceptanceResult | None = None, ppr_hz: float | None = None,
+                    natural_hz: Any = None, title: str = "") -> Axes:
     """Draw receptance magnitude (dB re 1 m/N) against log frequency; return ``ax``.
 
     Parameters
@@ -146,7 +154,8 @@ def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | N
                    title or f"Receptance, force at x0 = {result.force_x:.3f} m")
 
 
-def draw_decay_rate(ax: Any, result: Any, *, bare: Any = None, title: str = "") -> Any:
+def draw_decay_rate(ax: Axes, result: DecayRateResult, *, bare: DecayRateResult | None = None,
+                    title: str = "") -> Axes:
     """Draw decay rate (dB/m) per one-third-octave band with the EN ISO 3095 limit.
 
     Parameters
@@ -353,7 +362,8 @@ def new_report_axes(rows: int) -> Any:
     return axes
 
 
-def draw_bloch(ax: Any, waves: Any, *, decay: Any = None, title: str = "") -> Any:
+def draw_bloch(ax: Axes, waves: BlochWaves, *, decay: DecayRateResult | None = None,
+               title: str = "") -> Axes:
     """Draw the decay (dB/m) of both Bloch waves against frequency, EN 15461 overlaid.
 
     Parameters
@@ -377,7 +387,7 @@ def draw_bloch(ax: Any, waves: Any, *, decay: Any = None, title: str = "") -> An
                    title or "Bloch waves of the periodic track")
 
 
-def draw_noise(ax: Any, result: Any, *, title: str = "") -> Any:
+def draw_noise(ax: Axes, result: NoiseResult, *, title: str = "") -> Axes:
     """Draw the A-weighted rail sound power per band, dB(A), bare and damped, per speed.
 
     Parameters
@@ -396,7 +406,7 @@ def draw_noise(ax: Any, result: Any, *, title: str = "") -> Any:
         line, = ax.semilogx(result.band, result.sound_power_db[s] + result.a_weighting_db, "o-",
                             ms=3, label=f"{speed:g} km/h, {damped}: "
                                         f"{result.level_a[s]:.1f} dB(A)")
-        if result.level_a_bare is not None:
+        if result.level_a_bare is not None and result.sound_power_bare_db is not None:
             ax.semilogx(result.band, result.sound_power_bare_db[s] + result.a_weighting_db,
                         "s--", ms=3, color=line.get_color(), alpha=0.7,
                         label=f"{speed:g} km/h, bare: {result.level_a_bare[s]:.1f} dB(A)")
@@ -411,7 +421,8 @@ SOURCE_STYLE = {"rail": "C0", "sleeper": "C2", "wheel": "C3", "total": "k"}
 """Colour of each rolling-noise source and of the total in the per-source figure."""
 
 
-def draw_noise_sources(ax: Any, result: Any, speed_index: int, *, title: str = "") -> Any:
+def draw_noise_sources(ax: Axes, result: NoiseResult, speed_index: int, *,
+                       title: str = "") -> Axes:
     """Draw one speed's A-weighted sound power per band and source, bare and damped.
 
     Parameters
