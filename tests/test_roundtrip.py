@@ -192,3 +192,12 @@ def test_scenarios_by_name_and_the_improvement_over_a_reference(problems_dir):
     assert any(line.startswith("improvement of the objective over the bare track: ")
                and "; over the reference damper: " in line and line.endswith(" dB")
                for line in result.summary().splitlines())
+
+
+def test_out_problem_is_checked_before_the_solve(problems_dir, tmp_path, capsys):
+    same = str(tmp_path / "same.toml")
+    assert main(["solve", str(problems_dir / NOISE), "--out", same, "--out-problem", same]) == 2
+    assert "--out and --out-problem are the same file" in capsys.readouterr().err
+    missing = str(tmp_path / "no" / "tuned.toml")
+    assert main(["solve", str(problems_dir / NOISE), "--out-problem", missing]) == 2
+    assert f"--out-problem {missing}: folder" in capsys.readouterr().err

@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from railtune.problem import Problem
     from railtune.tuning.solve import SolveResult
 
-__all__ = ["run", "tuned_header"]
+__all__ = ["run"]
 
 
 def run(args: argparse.Namespace) -> CommandResult:
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> CommandResult:
                          EXIT_OK if result.converged else EXIT_NOT_SOLVED)
 
 
-def tuned_header(problem: Problem, result: SolveResult, date: str) -> str:
+def _header(problem: Problem, result: SolveResult, date: str) -> str:
     """Return the comment lines heading the tuned problem file: objective, status, date."""
     objective = result.objective
     scenarios = (f", {objective.aggregate} of {objective.scenarios} scenarios"
@@ -65,4 +65,4 @@ def _write_tuned(problem: Problem, result: SolveResult, path: str) -> None:
 
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     dump_problem(tuned_problem(problem, result.damper), path, tuning=False,
-                 header=tuned_header(problem, result, date))
+                 header=_header(problem, result, date))
