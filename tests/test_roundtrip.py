@@ -1,5 +1,6 @@
 """From a tuned result back to the analysis commands: the tuned problem, in Python and as a file."""
 
+import json
 import os
 import re
 import tomllib
@@ -201,3 +202,59 @@ def test_out_problem_is_checked_before_the_solve(problems_dir, tmp_path, capsys)
     missing = str(tmp_path / "no" / "tuned.toml")
     assert main(["solve", str(problems_dir / NOISE), "--out-problem", missing]) == 2
     assert f"--out-problem {missing}: folder" in capsys.readouterr().err
+
+
+# -- the figure and the band table of a noise solve show what it optimised ---------------------
+
+
+def _energy_sum(levels):
+    return 10 * np.log10(np.sum(10 ** (np.array(levels) / 10)))
+
+
+def test_a_noise_solve_keeps_the_a_weighted_spectra_it_optimised(tuned_noise):
+    _, result, out = tuned_noise
+    bands = result.comparison.bands
+    assert set(bands.sound_power_a_db) == {"bare", "start", "tuned"}
+    assert bands.noise_speed_kmh == 160.0  # the loudest speed of the tuned design
+    noise = railtune.rolling_noise(railtune.load_problem(out))
+    np.testing.assert_allclose(_energy_sum(bands.sound_power_a_db["tuned"]),
+                               result.objective.value, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_energy_sum(bands.sound_power_a_db["bare"]),
+                               noise.level_a_bare[-1], rtol=0, atol=1e-9)
+    read = type(result).from_dict(json.loads(result.to_json()))
+    assert read.comparison.bands.sound_power_a_db == bands.sound_power_a_db
+    lines = result.summary().splitlines()
+    header = next(line for line in lines if line.startswith("band (Hz)"))
+    assert header.endswith("L_W+A bare track (dB(A))  L_W+A start (dB(A))  L_W+A tuned (dB(A))")
+    assert ("L_W+A: the A-weighted sound power the noise objective sums, at 160 km/h (the tuned "
+            "design's loudest speed)") in lines
+
+
+def test_the_figure_of_a_noise_solve_draws_the_spectra_first(tuned_noise):
+    import matplotlib.pyplot as plt
+
+    _, result, _ = tuned_noise
+    figure = result.plot()
+    try:
+        assert len(figure.axes) == 4
+        spectra = figure.axes[0]
+        assert spectra.get_ylabel() == "L_W + A (dB(A) re 1 pW)"
+        labels = [t.get_text() for t in spectra.get_legend().get_texts()]
+        assert labels[-1] == f"tuned: {result.objective.value:.1f} dB(A)"
+        tuned = spectra.get_lines()[-1]
+        np.testing.assert_allclose(tuned.get_ydata(),
+                                   result.comparison.bands.sound_power_a_db["tuned"])
+    finally:
+        plt.close(figure)
+
+
+def test_a_receptance_objective_has_no_noise_spectra(problems_dir):
+    problem = railtune.load_problem(problems_dir / "tuning" / "tune-robust-spacing.toml")
+    result = railtune.solve(problem)
+    assert result.comparison.bands.sound_power_a_db is None
+    assert "sound_power_a_db" not in result.to_dict()["comparison"]["bands"]
+    import matplotlib.pyplot as plt
+
+    figure = result.plot()
+    assert len(figure.axes) == 3
+    plt.close(figure)

@@ -338,16 +338,41 @@ def draw_decay_comparison(ax: Any, result: Any, *, title: str = "") -> Any:
                    title or "Track decay rate (EN 15461)")
 
 
+def draw_noise_spectra(ax: Any, result: Any, *, title: str = "") -> Any:
+    """Draw the A-weighted sound power per band of every design of a noise solve.
+
+    ``L_W,i + A_i`` in dB(A) re 1 pW at the tuned design's loudest speed: the spectra
+    whose energy sum the noise objective minimises (``comparison.bands``); each
+    legend entry gives that sum, ``L_WA``.
+    """
+    bands = result.comparison.bands
+    centre = np.array(bands.band_hz, dtype=float)
+    for name, levels in bands.sound_power_a_db.items():
+        label, style = _DESIGN_STYLES[name]
+        values = np.array([np.nan if v is None else v for v in levels], dtype=float)
+        total = 10 * np.log10(np.nansum(10 ** (values / 10)))
+        ax.plot(centre, values, marker="o", ms=3, **style,
+                label=f"{label or result.before.label}: {total:.1f} dB(A)")
+    _band_axis(ax, centre)
+    return _finish(ax, "One-third-octave band (Hz)", "L_W + A (dB(A) re 1 pW)",
+                   title or f"A-weighted sound power at {bands.noise_speed_kmh:g} km/h")
+
+
 def draw_solve_report(axes: Any, result: Any, *, band: tuple[float, float] | None = None,
                       title: str = "") -> Any:
-    """Draw the report figure of a solve on three axes; return them.
+    """Draw the report figure of a solve on three axes (four: the noise spectra first).
 
     Band levels of every design (:func:`draw_band_levels`), the decay rate per
     band with the EN ISO 3095 limit (:func:`draw_decay_comparison`) and the
     narrow-band receptance with the PPR and the natural frequencies marked
     (:func:`draw_tuning`).
     """
-    levels, decay, narrow = axes
+    if len(axes) == 4:
+        noise, levels, decay, narrow = axes
+        draw_noise_spectra(noise, result, title=title or result.problem)
+        title = " "
+    else:
+        levels, decay, narrow = axes
     draw_band_levels(levels, result, band=band, title=title or result.problem)
     draw_decay_comparison(decay, result, title=" ")
     draw_tuning(narrow, result, band=band, title=" ")

@@ -133,7 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "objective, damper, natural_frequencies_hz, start, metrics, solver, "
                             "at_bound, comparison (written also when the solve does not "
                             "converge; exit status 1 then)"),
-        plot=("tuned.png", "write the report figure: one-third-octave band levels, decay rate "
+        plot=("tuned.png", "write the report figure: for a noise objective first the "
+                           "A-weighted sound power per band it sums; one-third-octave band "
+                           "levels, decay rate "
                            "per band with the EN ISO 3095 limit, and the narrow-band receptance "
                            "with the PPR and the natural frequencies marked, for the bare track, "
                            "the reference, the start and the tuned design"),

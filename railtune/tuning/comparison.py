@@ -266,6 +266,13 @@ class BandComparison:
     iso3095_limit_db_per_m : tuple of float or None
         The EN ISO 3095 vertical lower limit per band, dB/m (None where it gives
         none).
+    sound_power_a_db : dict of str to tuple of float or None, or None
+        For a noise objective, what it sums: the A-weighted sound power per band,
+        ``L_W,i + A_i`` in dB(A) re 1 pW, of each design's noise sources in the first
+        scenario at :attr:`noise_speed_kmh` (None where a band is not a noise band;
+        None, and absent from the JSON, for the other objectives).
+    noise_speed_kmh : float or None
+        The train speed of ``sound_power_a_db``: the tuned design's loudest, km/h.
     below_limit_hz : dict of str to tuple of float
         Per design, the bands whose decay rate lies below the limit.
     """
@@ -277,6 +284,9 @@ class BandComparison:
     decay_rate_db_per_m: dict[str, tuple[float | None, ...]] | None
     iso3095_limit_db_per_m: tuple[float | None, ...]
     below_limit_hz: dict[str, tuple[float, ...]]
+    sound_power_a_db: dict[str, tuple[float | None, ...]] | None = field(
+        default=None, metadata=OMIT_EMPTY)
+    noise_speed_kmh: float | None = field(default=None, metadata=OMIT_EMPTY)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -334,6 +344,32 @@ def _design(spec: TuningSpec, damper: Damper | None, known: dict) -> DesignRecor
                         total_mass_kg=float(damper.total_mass), metrics=found)
 
 
+def _noise_spectra(spec: TuningSpec, case: Case, dampers: Mapping[str, Damper | None],
+                   names: list[str], nominal: tuple[float, ...]
+                   ) -> tuple[dict[str, tuple[float | None, ...]] | None, float | None]:
+    """Return the A-weighted band powers of each design at the tuned design's loudest speed.
+
+    Only for a noise objective (None, None otherwise): ``L_W,i + A_i`` of the sources
+    summed, dB(A) re 1 pW, on the bands ``nominal`` (None where not a noise band).
+    """
+    noise = spec.noise
+    if spec.objective.kind != "noise" or noise is None:
+        return None, None
+    from railtune.analysis.noise import rolling_noise
+
+    try:
+        results = {n: rolling_noise(case.with_damper(dampers[n]), noise) for n in names}
+    except RailtuneError:
+        return None, None
+    loudest = int(np.argmax(results["tuned"].level_a_total()))
+    power = {}
+    for name, result in results.items():
+        weighted = result.total_power_db()[loudest] + result.a_weighting_db
+        by_band = dict(zip(result.band.tolist(), weighted.tolist(), strict=True))
+        power[name] = tuple(by_band.get(b) for b in nominal)
+    return power, float(results["tuned"].speeds[loudest])
+
+
 def compare(spec: TuningSpec, dampers: dict[str, Damper | None],
             receptance: dict[str, ReceptanceResult]) -> Comparison:
     """Return the comparison of ``dampers`` (keyed by :data:`DESIGNS`).
@@ -384,6 +420,8 @@ def compare(spec: TuningSpec, dampers: dict[str, Damper | None],
             below[name] = tuple(b for b, r, lim in zip(nominal, rates[name], limit, strict=True)
                                 if lim is not None and r is not None and r < lim)
 
+    power, speed = _noise_spectra(spec, case, dampers, names, nominal)
+
     def gain(against: str) -> tuple[float, ...]:
         return tuple(a - t for a, t in zip(level[against], level["tuned"], strict=True))
 
@@ -392,7 +430,8 @@ def compare(spec: TuningSpec, dampers: dict[str, Damper | None],
         bands=BandComparison(
             band_hz=nominal, level_db=level, insertion_gain_db=gain("bare"),
             insertion_gain_vs_reference_db=gain("reference") if "reference" in names else None,
-            decay_rate_db_per_m=rates, iso3095_limit_db_per_m=limit, below_limit_hz=below),
+            decay_rate_db_per_m=rates, iso3095_limit_db_per_m=limit, below_limit_hz=below,
+            sound_power_a_db=power, noise_speed_kmh=speed),
         ppr_hz=ppr_frequency(case.track),
         receptance={n: receptance[n] for n in names},
         decay=decay,

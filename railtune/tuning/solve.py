@@ -211,7 +211,9 @@ class SolveResult(Record):
              title: str = "") -> Any:
         """Plot the report figure, or the narrow-band receptance on given axes; return the figure.
 
-        Without ``ax``, a new figure of three panels: the one-third-octave band
+        Without ``ax``, a new figure of three panels (four for a noise objective:
+        first the A-weighted sound power per band of every design, at the tuned
+        design's loudest speed, which the objective sums): the one-third-octave band
         levels of the bare track, the reference damper, the start and the tuned
         design; their decay rate per band with the EN ISO 3095 limit; and their
         narrow-band receptance with the bare track's pinned-pinned resonance and
@@ -222,7 +224,8 @@ class SolveResult(Record):
         Parameters
         ----------
         ax : matplotlib.axes.Axes or sequence of three, optional
-            Where to draw; a new figure is created only when omitted.
+            Where to draw (four axes: the noise spectra too); a new figure is
+            created only when omitted.
         band : (float, float), optional
             Band to shade, Hz (default: the objective's band).
         title : str
@@ -236,7 +239,9 @@ class SolveResult(Record):
         self._receptances()
         band = self.objective.band_hz if band is None else band
         if ax is None:
-            ax = new_report_axes(3)
+            spectra = self.comparison is not None and \
+                self.comparison.bands.sound_power_a_db is not None
+            ax = new_report_axes(4 if spectra else 3)
         if hasattr(ax, "plot"):
             return figure_of(draw_tuning(ax, self, band=band, title=title))
         return figure_of(draw_solve_report(ax, self, band=band, title=title))

@@ -171,6 +171,9 @@ def solve_summary(result: SolveRecord, scenarios: int) -> list[str]:
         header.append("gain vs reference (dB)")
     if bands.decay_rate_db_per_m is not None:
         header += ["decay rate (dB/m)", "EN ISO 3095 limit (dB/m)"]
+    power = bands.sound_power_a_db
+    if power is not None:
+        header += [f"L_W+A {DESIGN_TITLES[n]} (dB(A))" for n in power]
     rows = []
     for i, band in enumerate(bands.band_hz):
         row = [f"{band:g}", show_number(bands.insertion_gain_db[i], "dB")]
@@ -179,9 +182,14 @@ def solve_summary(result: SolveRecord, scenarios: int) -> list[str]:
         if bands.decay_rate_db_per_m is not None:
             row += [show_number(bands.decay_rate_db_per_m["tuned"][i], "dB/m"),
                     show_number(bands.iso3095_limit_db_per_m[i], "dB/m")]
+        if power is not None:
+            row += [show_number(levels[i], "dB(A)") for levels in power.values()]
         rows.append(row)
     lines += ["", "tuned design per one-third-octave band (gain > 0: lower receptance):",
               *_table(header, rows)]
+    if power is not None:
+        lines.append(f"L_W+A: the A-weighted sound power the noise objective sums, at "
+                     f"{bands.noise_speed_kmh:g} km/h (the tuned design's loudest speed)")
     if bands.decay_rate_db_per_m is None:
         lines.append("decay rate: the track is too short for the EN 15461 positions")
     else:
