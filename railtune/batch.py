@@ -588,6 +588,9 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
     warning) and the solve goes on with its next start.  So once interrupted,
     the run is interrupted again every 0.03 s until the KeyboardInterrupt gets
     out of it, however many starts remain; a record made meanwhile is not kept.
+    A repeat that lands in a finaliser (a weakref callback, a ``__del__``) cannot get
+    out of it and Python reports it as "Exception ignored"; the next repeat follows,
+    so those reports are silenced (:func:`_quiet_interrupts`) rather than printed.
     """
     interrupted, finished = threading.Event(), threading.Event()
     repeater = threading.Thread(target=_interrupt_until, args=(finished,), daemon=True)
@@ -604,6 +607,8 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
         previous = signal.signal(signal.SIGINT, on_interrupt)
     except ValueError:  # not the main thread: signals go elsewhere
         return work(run)
+    hook = sys.unraisablehook
+    sys.unraisablehook = _quiet_interrupts(hook)
     try:
         done = work(run)
     finally:
@@ -611,9 +616,23 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
         if interrupted.is_set():
             repeater.join()
         signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = hook
     if interrupted.is_set():
         raise KeyboardInterrupt
     return done
+
+
+def _quiet_interrupts(hook: Callable[[Any], object]) -> Callable[[Any], object]:
+    """Return an unraisable-exception hook that drops KeyboardInterrupts and passes on the rest.
+
+    Every KeyboardInterrupt during :func:`_run_here` follows its SIGINT handler, which has
+    already started the repeats, so one swallowed by a finaliser is not lost.
+    """
+    def quiet(unraisable: Any) -> object:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            return None
+        return hook(unraisable)
+    return quiet
 
 
 def _interrupt_until(finished: threading.Event) -> None:

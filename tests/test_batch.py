@@ -370,3 +370,36 @@ def test_an_interrupted_dask_batch_leaves_nothing_queued_on_the_cluster(batch_di
             time.sleep(0.05)
         assert not cluster.scheduler.tasks  # nothing left queued on the cluster
     assert len(list((tmp_path / "out").glob("*.json"))) == 1
+
+
+def test_an_interrupt_swallowed_by_a_finaliser_is_not_reported(monkeypatch):
+    """A repeated Ctrl-C in a finaliser is dropped, not printed as "Exception ignored".
+
+    Other unraisable errors still go to the hook that was there before, which is restored.
+    """
+    import gc
+    import sys
+
+    from railtune import batch
+
+    reported = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda u: reported.append(u.exc_value))
+    before = sys.unraisablehook
+
+    class Finalised:
+        def __init__(self, error):
+            self.error = error
+
+        def __del__(self):
+            raise self.error
+
+    def work(run):
+        Finalised(KeyboardInterrupt())  # what a repeat landing in a finaliser looks like
+        gc.collect()
+        Finalised(RuntimeError("a real finaliser bug"))
+        gc.collect()
+        return "record", None
+
+    assert batch._run_here(work, None) == ("record", None)
+    assert [type(e) for e in reported] == [RuntimeError]
+    assert sys.unraisablehook is before

@@ -10,16 +10,9 @@ is left as it is.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-
-if TYPE_CHECKING:  # matplotlib and the results load with the first figure only
-    from matplotlib.axes import Axes
-
-    from railtune.analysis.bloch import BlochWaves
-    from railtune.analysis.noise.result import NoiseResult
-    from railtune.analysis.results import DecayRateResult, ReceptanceResult
 
 __all__ = [
     "PPR_WIDTH_HZ",
@@ -109,9 +102,8 @@ def _mark_frequencies(ax: Any, frequencies: Any, label: str, **style: Any) -> No
         ax.add_collection(marks, autolim=False)
 
 
-def draw_receptance(ax: Axes, result: ReceptanceResult, *,
-                    bare: ReceptanceResult | None = None, ppr_hz: float | None = None,
-                    natural_hz: Any = None, title: str = "") -> Axes:
+def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | None = None,
+                    natural_hz: Any = None, title: str = "") -> Any:
     """Draw receptance magnitude (dB re 1 m/N) against log frequency; return ``ax``.
 
     Parameters
@@ -154,8 +146,7 @@ def draw_receptance(ax: Axes, result: ReceptanceResult, *,
                    title or f"Receptance, force at x0 = {result.force_x:.3f} m")
 
 
-def draw_decay_rate(ax: Axes, result: DecayRateResult, *, bare: DecayRateResult | None = None,
-                    title: str = "") -> Axes:
+def draw_decay_rate(ax: Any, result: Any, *, bare: Any = None, title: str = "") -> Any:
     """Draw decay rate (dB/m) per one-third-octave band with the EN ISO 3095 limit.
 
     Parameters
@@ -362,8 +353,7 @@ def new_report_axes(rows: int) -> Any:
     return axes
 
 
-def draw_bloch(ax: Axes, waves: BlochWaves, *, decay: DecayRateResult | None = None,
-               title: str = "") -> Axes:
+def draw_bloch(ax: Any, waves: Any, *, decay: Any = None, title: str = "") -> Any:
     """Draw the decay (dB/m) of both Bloch waves against frequency, EN 15461 overlaid.
 
     Parameters
@@ -387,7 +377,7 @@ def draw_bloch(ax: Axes, waves: BlochWaves, *, decay: DecayRateResult | None = N
                    title or "Bloch waves of the periodic track")
 
 
-def draw_noise(ax: Axes, result: NoiseResult, *, title: str = "") -> Axes:
+def draw_noise(ax: Any, result: Any, *, title: str = "") -> Any:
     """Draw the A-weighted rail sound power per band, dB(A), bare and damped, per speed.
 
     Parameters
@@ -421,8 +411,7 @@ SOURCE_STYLE = {"rail": "C0", "sleeper": "C2", "wheel": "C3", "total": "k"}
 """Colour of each rolling-noise source and of the total in the per-source figure."""
 
 
-def draw_noise_sources(ax: Axes, result: NoiseResult, speed_index: int, *,
-                       title: str = "") -> Axes:
+def draw_noise_sources(ax: Any, result: Any, speed_index: int, *, title: str = "") -> Any:
     """Draw one speed's A-weighted sound power per band and source, bare and damped.
 
     Parameters
