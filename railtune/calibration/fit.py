@@ -21,11 +21,16 @@ then Latin-hypercube points); the best fit is kept.
 Uncertainty (at the optimum): with ``J`` the Jacobian of the weighted residuals by
 ``theta'`` (``ln theta`` for log-scaled parameters, ``theta`` for linear ones) and
 ``s^2 = RSS / (m - p)``, the covariance is ``s^2 (J^T J)^{-1}``; standard errors and the
-correlation matrix follow.  **Identifiability** is judged from the sensitivities, not
-from the fit's luck: at an assumed scatter of :data:`IDENTIFIABILITY_SCATTER_DB` per
-value (or the fit's own, if larger), a parameter is *not identifiable* when its 95 %
-interval would cover more than half of its box (in z), or when it is correlated with
-another by more than 0.98 (then only their combination is determined).
+correlation matrix follow.  The 95 % interval of a positive parameter is taken on the log
+scale, ``exp(ln theta +- 1.96 sigma_ln)`` with ``sigma_ln = sigma / theta`` for a linear one,
+so that it never reaches zero or below.  **Identifiability** is judged from the
+sensitivities, not from the fit's luck: a parameter is *not identifiable* when it lies in the
+null space of a rank-deficient Jacobian (then the data do not change when it moves, and it
+has no standard error), when at an assumed scatter of :data:`IDENTIFIABILITY_SCATTER_DB`
+per value (or the fit's own, if larger) its 95 % interval would cover more than half of its
+box (in z), or when it is correlated with another by more than 0.98 (then only their
+combination is determined).  A fit to fewer values than parameters is refused before it
+starts.
 """
 
 from __future__ import annotations
@@ -54,12 +59,25 @@ from railtune.optim.ipopt import IpoptRun, run_ipopt
 from railtune.optim.status import SUCCESS, Status
 from railtune.optim.variables import DesignVariable, latin_hypercube
 
-__all__ = ["CALIBRATION_TOL", "IDENTIFIABILITY_SCATTER_DB", "CalibrationSpec", "Fit", "FitOptions",
-           "fit"]
+__all__ = ["AT_BOUND_RTOL", "CALIBRATION_TOL", "IDENTIFIABILITY_SCATTER_DB", "RANK_RTOL",
+           "CalibrationSpec", "Fit", "FitOptions", "fit"]
 
 IDENTIFIABILITY_SCATTER_DB = 0.5
 """dB per value: the scatter at which identifiability is judged (a typical decay-rate
 repeatability; the fit's own rms residual is used instead where it is larger)."""
+
+RANK_RTOL = 1e-9
+"""Singular values of the Jacobian by the scaled parameters below this fraction of the
+largest count as zero: the residuals' derivatives are exact to round-off, so a direction
+this much weaker than the strongest is one the data do not see."""
+
+NULL_SPACE_SHARE = 1e-3
+"""A parameter lies in the Jacobian's null space when that space's basis gives it at least
+this component (its row's norm; 1 for a parameter the data do not depend on at all)."""
+
+AT_BOUND_RTOL = 1e-3
+"""How close to a bound a fitted parameter counts as on it, as for a tuned design variable:
+0.1 % of the bound for a log-scaled parameter, 0.1 % of the range for a linear one."""
 
 _M = TypeVar("_M", bound=Measurement)
 
@@ -196,13 +214,20 @@ class Fit:
     values : dict of str to float
         Fitted parameters, SI.
     standard_error : dict of str to float
-        Standard errors, SI (for log-scaled parameters ``theta * sigma_ln``).
+        Standard errors, SI (for log-scaled parameters ``theta * sigma_ln``); a
+        parameter in the null space of a rank-deficient Jacobian has none (no key).
     interval : dict of str to (float, float)
-        95 % intervals, SI (``theta exp(+-1.96 sigma_ln)`` for log-scaled ones).
+        95 % intervals, SI, ``theta exp(+-1.96 sigma_ln)`` for a positive parameter
+        (``sigma_ln = sigma / theta`` for a linear one); as ``standard_error``, none
+        for a parameter in the null space.
     correlation : ndarray, (p, p)
         Correlation of the fitted parameters.
     not_identifiable : dict of str to str
         The parameters the data cannot pin down, each with the reason.
+    at_bound : dict of str to str
+        The parameters that ended on a bound of their range, each with ``"lower"``
+        or ``"upper"`` (within :data:`AT_BOUND_RTOL`): the data want a value
+        outside the range given.
     rms_db : dict of str to float
         Unweighted rms residual per kind of measurement, dB.
     measurements : mapping of str to Measurement
@@ -228,6 +253,7 @@ class Fit:
     iterations: int
     starts: int
     seconds: float
+    at_bound: dict[str, str] = dataclasses.field(default_factory=dict)
 
     def _measured(self, kind: str, cls: type[_M]) -> _M | None:
         found = self.measurements.get(kind)
@@ -311,11 +337,20 @@ def fit(spec: CalibrationSpec, case: Case) -> Fit:
     ------
     RailtuneError
         When the measurements cannot be compared with the model (a measured band
-        without grid lines, a track too short for the EN 15461 positions).
+        without grid lines, a track too short for the EN 15461 positions), or give
+        fewer values than there are parameters to fit.
     """
     clock = time.perf_counter()
     residuals = _Residuals(spec, case)
     n = len(spec.parameters)
+    count = sum(residuals.sizes.values())
+    if count < n:
+        kinds = ", ".join(f"{kind.replace('_', ' ')} {size}"
+                          for kind, size in residuals.sizes.items())
+        raise RailtuneError(
+            f"the measurements give {count} value(s) ({kinds}) for {n} parameters to fit "
+            f"({', '.join(spec.names)}): a fit needs at least as many values as parameters; "
+            f"measure more bands or lines, or give some of the parameters as numbers")
     nlp = {"x": residuals.z, "f": residuals.f, "g": ca.MX(0, 1)}
     first = np.array([v.to_scaled(v.initial) if v.initial is not None else 0.5
                       for v in spec.parameters])
@@ -366,15 +401,14 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
         k += size
     covariance = inverse @ (jac.T * variance) @ jac @ inverse
     sigma = np.sqrt(np.maximum(np.diag(covariance), 0.0))
+    null = _null_space(jac_z)
     standard_error, interval = {}, {}
-    for v, s in zip(params, sigma, strict=True):
+    for i, (v, s) in enumerate(zip(params, sigma, strict=True)):
+        if i in null:
+            continue  # the data do not see it: no standard error to give
         x = values[v.name]
-        if v.log:
-            standard_error[v.name] = x * float(s)
-            interval[v.name] = (x * math.exp(-1.96 * s), x * math.exp(1.96 * s))
-        else:
-            standard_error[v.name] = float(s)
-            interval[v.name] = (x - 1.96 * float(s), x + 1.96 * float(s))
+        standard_error[v.name] = x * float(s) if v.log else float(s)
+        interval[v.name] = _interval(x, float(s), v)
     basis = covariance if np.all(sigma > 0) else inverse  # exact data: the sensitivities'
     scale = np.sqrt(np.maximum(np.diag(basis), 1e-300))
     correlation = basis / np.outer(scale, scale)
@@ -384,7 +418,16 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
     scatter = max(IDENTIFIABILITY_SCATTER_DB * math.sqrt(weights / m), rms_weighted)
     sigma_z = np.sqrt(np.maximum(np.diag(inverse), 0.0)) * scatter * dz
     not_identifiable = {}
+    for i, partners in null.items():
+        others = [params[j].name for j in partners]
+        with_others = (f" with {', '.join(others)}: only a combination of them is seen"
+                       if others else ": the measurements do not change when it does")
+        not_identifiable[params[i].name] = (
+            f"the fit's Jacobian is rank-deficient (rank {p - _nullity(jac_z)} of {p}) and "
+            f"it lies in the null space{with_others}")
     for i, v in enumerate(params):
+        if i in null:
+            continue
         if 1.96 * sigma_z[i] > 0.5:
             not_identifiable[v.name] = (
                 f"at {IDENTIFIABILITY_SCATTER_DB:g} dB of scatter its 95 % interval would "
@@ -399,4 +442,59 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
         status=status, values=values, standard_error=standard_error, interval=interval,
         correlation=correlation, not_identifiable=not_identifiable, rms_db=rms,
         measurements=dict(spec.measurements), fitted=residuals.model(z), iterations=iterations,
-        starts=starts, seconds=seconds)
+        starts=starts, seconds=seconds, at_bound=_at_bound(params, values))
+
+
+def _interval(x: float, sigma: float, v: DesignVariable) -> tuple[float, float]:
+    """Return the 95 % interval of ``x`` from ``sigma`` (of ``ln x`` or ``x``, as ``v`` scales).
+
+    A positive parameter's interval is ``x exp(+-1.96 sigma_ln)``, ``sigma_ln = sigma / x``
+    for a linear one (the delta method): it stays positive however wide it is.
+    """
+    if v.log:
+        return (x * math.exp(-1.96 * sigma), x * math.exp(1.96 * sigma))
+    if x > 0 and v.lower >= 0:
+        return (x * math.exp(-1.96 * sigma / x), x * math.exp(1.96 * sigma / x))
+    return (x - 1.96 * sigma, x + 1.96 * sigma)
+
+
+def _nullity(jac: np.ndarray) -> int:
+    """Return the dimension of ``jac``'s null space (singular values below :data:`RANK_RTOL`)."""
+    singular = np.linalg.svd(jac, compute_uv=False)
+    largest = float(singular[0]) if singular.size else 0.0
+    return jac.shape[1] - int(np.sum(singular > RANK_RTOL * largest)) if largest > 0 \
+        else jac.shape[1]
+
+
+def _null_space(jac: np.ndarray) -> dict[int, tuple[int, ...]]:
+    """Return the parameters in ``jac``'s null space, each with the others it shares it with.
+
+    ``jac`` is the Jacobian of the weighted residuals by the scaled parameters (one
+    column per parameter, each over its whole range).  A parameter is in the null
+    space when its row of that space's basis has a norm of at least
+    :data:`NULL_SPACE_SHARE`.  One the residuals do not depend on (a column of
+    zeros) stands alone; the others share the basis vectors they have a part in.
+    """
+    nullity = _nullity(jac)
+    if nullity == 0:
+        return {}
+    _, singular, vt = np.linalg.svd(jac, full_matrices=True)
+    basis = vt[jac.shape[1] - nullity:].T  # (p, nullity)
+    inside = np.flatnonzero(np.linalg.norm(basis, axis=1) >= NULL_SPACE_SHARE)
+    unseen = np.linalg.norm(jac, axis=0) <= RANK_RTOL * float(singular[0])
+    share = (np.abs(basis) >= NULL_SPACE_SHARE) & ~unseen[:, None]
+    return {int(i): tuple(int(j) for j in inside
+                          if j != i and np.any(share[i] & share[j])) for i in inside}
+
+
+def _at_bound(params: tuple[DesignVariable, ...], values: Mapping[str, float]) \
+        -> dict[str, str]:
+    """Return the parameters within :data:`AT_BOUND_RTOL` of a bound, with the side."""
+    out = {}
+    for v in params:
+        for side, bound in (("lower", v.lower), ("upper", v.upper)):
+            scale = abs(bound) if v.log else v.upper - v.lower
+            if abs(values[v.name] - bound) <= AT_BOUND_RTOL * scale:
+                out[v.name] = side
+                break
+    return out

@@ -43,6 +43,8 @@ def run(args: argparse.Namespace) -> CommandResult:
     if hybrid is not None:
         lines.append(f"hybrid = measured bare ({args.measured}) + (model with damper - model "
                      f"bare), per band")
+    if measured is not None:  # what reading it skipped, as calibrate says
+        lines.extend(f"note: {note}" for note in measured.notes)
     outputs = (*file_output(args.out, lambda path: result.to_csv(path, bare=bare,
                                                                  columns=columns)),
                *plot_output(args.plot, lambda: result.plot(bare=bare, title=problem.name)))

@@ -97,11 +97,13 @@ class CalibrationResult:
             "problem": self.problem.name, "source": self.source, "status": f.status.value,
             "converged": self.converged,
             "parameters": {name: {"value": value, "units": UNITS[name],
-                                  "standard_error": f.standard_error[name],
-                                  "interval_95": list(f.interval[name]),
+                                  "standard_error": f.standard_error.get(name),
+                                  "interval_95": (list(f.interval[name])
+                                                  if name in f.interval else None),
                                   "identifiable": name not in f.not_identifiable,
                                   "note": f.not_identifiable.get(name, "")}
                            for name, value in f.values.items()},
+            "at_bound": dict(f.at_bound),
             "correlation": {"parameters": list(f.values),
                             "matrix": np.round(f.correlation, 6).tolist()},
             "rms_residual_db": dict(f.rms_db),
@@ -131,9 +133,10 @@ class CalibrationResult:
             result = Fit(
                 status=Status(data["status"]),
                 values={k: float(p["value"]) for k, p in parameters.items()},
-                standard_error={k: float(p["standard_error"]) for k, p in parameters.items()},
+                standard_error={k: float(p["standard_error"]) for k, p in parameters.items()
+                                if p["standard_error"] is not None},
                 interval={k: (float(p["interval_95"][0]), float(p["interval_95"][1]))
-                          for k, p in parameters.items()},
+                          for k, p in parameters.items() if p["interval_95"] is not None},
                 correlation=np.array(data["correlation"]["matrix"], dtype=float),
                 not_identifiable={k: p["note"] for k, p in parameters.items()
                                   if not p["identifiable"]},
@@ -142,7 +145,8 @@ class CalibrationResult:
                               for kind, m in data["measurements"].items()},
                 fitted={kind: from_data(np.ndarray, v) for kind, v in data["fitted"].items()},
                 iterations=int(solver["iterations"]), starts=int(solver["starts"]),
-                seconds=float(solver["seconds"]))
+                seconds=float(solver["seconds"]),
+                at_bound={str(k): str(v) for k, v in data.get("at_bound", {}).items()})
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise RailtuneError(f"not a calibration record ({type(exc).__name__}: {exc}); "
                                 f"give the JSON railtune calibrate --json wrote") from None
@@ -153,8 +157,9 @@ class CalibrationResult:
 
         The status and effort, the measurements with their rms residuals, each
         fitted value with its standard error and 95 % interval (marked where the
-        data cannot pin it down, with the reason), and the strongly correlated
-        pairs (``|r| > 0.9``).
+        data cannot pin it down, with the reason; neither for a parameter the
+        data do not see), the parameters that ended on a bound, and the strongly
+        correlated pairs (``|r| > 0.9``).
         """
         fit = self.fit
         measured = ", ".join(f"{kind.replace('_', ' ')} (rms residual {rms:.2f} dB)"
@@ -164,11 +169,17 @@ class CalibrationResult:
                  f"fitted to: {measured}"]
         for name, value in fit.values.items():
             unit = UNITS[name]
-            lo, hi = fit.interval[name]
             flag = "  (not identifiable)" if name in fit.not_identifiable else ""
-            lines.append(f"  {name} = {show(value, unit)} +- "
-                         f"{show(fit.standard_error[name], unit)} "
-                         f"(95 %: {show(lo, unit)} ... {show(hi, unit)}){flag}")
+            if name in fit.standard_error:
+                lo, hi = fit.interval[name]
+                spread = (f" +- {show(fit.standard_error[name], unit)} "
+                          f"(95 %: {show(lo, unit)} ... {show(hi, unit)})")
+            else:
+                spread = " (no standard error: the data do not determine it)"
+            lines.append(f"  {name} = {show(value, unit)}{spread}{flag}")
+        if fit.at_bound:
+            lines.append("on a bound (the data want a value outside the range): " + "; ".join(
+                f"{name} ({side} bound)" for name, side in fit.at_bound.items()))
         if fit.not_identifiable:
             lines.append("not identifiable from these data: " + "; ".join(
                 f"{name}: {why}" for name, why in fit.not_identifiable.items()))
@@ -184,11 +195,13 @@ class CalibrationResult:
         """Return (and write atomically to ``path``) the fitted values as CSV.
 
         Columns ``parameter,value,units,standard_error,interval_95_low,
-        interval_95_high,identifiable``, one row per fitted parameter (SI).
+        interval_95_high,identifiable``, one row per fitted parameter (SI; the
+        standard error and interval empty for a parameter the data do not see).
         """
         f = self.fit
-        rows = ([name, repr(value), UNITS[name], repr(f.standard_error[name]),
-                 repr(f.interval[name][0]), repr(f.interval[name][1]),
+        rows = ([name, repr(value), UNITS[name], *(
+                    [repr(f.standard_error[name]), repr(f.interval[name][0]),
+                     repr(f.interval[name][1])] if name in f.standard_error else ["", "", ""]),
                  "no" if name in f.not_identifiable else "yes"]
                 for name, value in f.values.items())
         return csv_table(["parameter", "value", "units", "standard_error", "interval_95_low",
@@ -206,7 +219,8 @@ class CalibrationResult:
 
         A valid problem file: the input's sections with the fitted values in
         ``[support]`` and without ``[measurement]``, preceded by comments giving
-        each value's standard error.  A relative file name in it (``[noise]
+        each value's 95 % interval (none for a parameter the data do not see) and
+        marking the values not identifiable or on a bound.  A relative file name in it (``[noise]
         roughness``) is rewritten relative to ``path``'s folder, so it still
         names the same file.
         """
@@ -216,11 +230,15 @@ class CalibrationResult:
                 + ", ".join(f"{k.replace('_', ' ')} {v:.2f} dB" for k, v in f.rms_db.items())
                 + ")"]
         for name, value in f.values.items():
-            lo, hi = f.interval[name]
             unit = f" {UNITS[name]}" if UNITS[name] else ""
+            spread = ""
+            if name in f.interval:
+                lo, hi = f.interval[name]
+                spread = f", 95 % interval {lo:.4g} ... {hi:.4g}{unit}"
             note = " (NOT IDENTIFIABLE from these data)" if name in f.not_identifiable else ""
-            head.append(f"#   {name} = {value:.6g}{unit}, 95 % interval {lo:.4g} ... {hi:.4g}"
-                        f"{unit}{note}")
+            bound = (f" (on its {f.at_bound[name]} bound: widen the range)"
+                     if name in f.at_bound else "")
+            head.append(f"#   {name} = {value:.6g}{unit}{spread}{note}{bound}")
         header = "\n".join(head) + "\n\n"
         if path is not None:
             return dump_problem(self.problem, path, header=header)
