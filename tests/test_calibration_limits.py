@@ -95,7 +95,7 @@ def test_a_rank_deficient_fit_names_the_null_space_and_gives_no_standard_error(
     assert "rank 1 of 4" in reasons["pad_stiffness"]
     assert "ballast_stiffness" in reasons["pad_stiffness"]
     assert "pad_stiffness" in reasons["ballast_stiffness"]
-    assert "do not change when it does" in reasons["pad_loss_factor"]
+    assert "do not depend on it" in reasons["pad_loss_factor"]
     assert result.fit.standard_error == {} and result.fit.interval == {}
     summary = result.summary()
     assert "+-" not in summary and "95 %" not in summary
@@ -106,6 +106,16 @@ def test_a_rank_deficient_fit_names_the_null_space_and_gives_no_standard_error(
     header = result.fitted_toml().split("\n\n")[0]
     assert "interval" not in header and header.count("NOT IDENTIFIABLE") == 4
     assert ",,,no" in result.to_csv()
+
+
+def test_four_high_bands_leave_the_ballast_in_the_null_space(tmp_path, problems_dir):
+    """As many values as parameters, but above 2 kHz the ballast is not seen at all."""
+    result = fitted(tmp_path, synthetic(tmp_path, problems_dir, 0.3, low_band=2500.0))
+    reasons = result.fit.not_identifiable
+    for name in ("ballast_stiffness", "ballast_loss_factor"):
+        assert "rank 3 of 4" in reasons[name] and name not in result.fit.standard_error
+    assert "pad_stiffness" in result.fit.standard_error
+    assert all(np.isfinite(result.fit.interval["pad_stiffness"]))
 
 
 def test_the_full_rank_fit_is_not_called_rank_deficient(tmp_path, problems_dir):

@@ -66,14 +66,17 @@ IDENTIFIABILITY_SCATTER_DB = 0.5
 """dB per value: the scatter at which identifiability is judged (a typical decay-rate
 repeatability; the fit's own rms residual is used instead where it is larger)."""
 
-RANK_RTOL = 1e-9
+RANK_RTOL = 1e-6
 """Singular values of the Jacobian by the scaled parameters below this fraction of the
-largest count as zero: the residuals' derivatives are exact to round-off, so a direction
-this much weaker than the strongest is one the data do not see."""
+largest count as zero: along such a direction, a move across the whole box changes the
+residuals a millionth as much as along the strongest, below what the fit resolves."""
 
 NULL_SPACE_SHARE = 1e-3
 """A parameter lies in the Jacobian's null space when that space's basis gives it at least
 this component (its row's norm; 1 for a parameter the data do not depend on at all)."""
+
+_LARGEST_EXPONENT = 700.0
+"""Below ``ln`` of the largest float: an interval wider than ``exp(700)`` is unbounded anyway."""
 
 AT_BOUND_RTOL = 1e-3
 """How close to a bound a fitted parameter counts as on it, as for a tuned design variable:
@@ -420,11 +423,11 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
     not_identifiable = {}
     for i, partners in null.items():
         others = [params[j].name for j in partners]
-        with_others = (f" with {', '.join(others)}: only a combination of them is seen"
-                       if others else ": the measurements do not change when it does")
+        why = (f"only its combination with {', '.join(others)} is seen" if others
+               else "the measurements do not depend on it")
         not_identifiable[params[i].name] = (
-            f"the fit's Jacobian is rank-deficient (rank {p - _nullity(jac_z)} of {p}) and "
-            f"it lies in the null space{with_others}")
+            f"{why} (the Jacobian has rank {p - _nullity(jac_z)} of {p}: it lies in the null "
+            f"space)")
     for i, v in enumerate(params):
         if i in null:
             continue
@@ -451,11 +454,11 @@ def _interval(x: float, sigma: float, v: DesignVariable) -> tuple[float, float]:
     A positive parameter's interval is ``x exp(+-1.96 sigma_ln)``, ``sigma_ln = sigma / x``
     for a linear one (the delta method): it stays positive however wide it is.
     """
-    if v.log:
-        return (x * math.exp(-1.96 * sigma), x * math.exp(1.96 * sigma))
-    if x > 0 and v.lower >= 0:
-        return (x * math.exp(-1.96 * sigma / x), x * math.exp(1.96 * sigma / x))
-    return (x - 1.96 * sigma, x + 1.96 * sigma)
+    sigma_ln = sigma if v.log else sigma / x if x > 0 and v.lower >= 0 else None
+    if sigma_ln is None:
+        return (x - 1.96 * sigma, x + 1.96 * sigma)
+    spread = math.exp(min(1.96 * sigma_ln, _LARGEST_EXPONENT))  # a huge one is +-inf
+    return (x / spread, x * spread)
 
 
 def _nullity(jac: np.ndarray) -> int:
