@@ -154,7 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "the EN ISO 3095 limit; receptance)")
     cal.add_argument("--json", metavar="fit.json",
                      help="write the fit as JSON: parameters (value, standard_error, "
-                          "interval_95, identifiable), correlation, rms_residual_db, solver")
+                          "interval_95, identifiable; null standard_error and interval_95 for "
+                          "a parameter the data do not see), at_bound, correlation, "
+                          "rms_residual_db, solver")
     batch = sub.add_parser(
         "batch",
         help="solve many tuning problems (local process pool or a Dask cluster), resumably",
