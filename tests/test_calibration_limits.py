@@ -41,6 +41,10 @@ def test_fewer_values_than_parameters_are_refused(tmp_path, problems_dir):
     assert "1 value(s)" in proc.stderr and "4 parameters" in proc.stderr
     assert "optimal" not in proc.stdout
     assert not (tmp_path / "fitted.toml").exists() and not (tmp_path / "fit.json").exists()
+    data = synthetic(tmp_path, problems_dir, receptance=True, low_band=5000.0)
+    data["measurement"]["weights"] = {"receptance": 0.0}  # a kind weighing 0 tells nothing
+    with pytest.raises(railtune.RailtuneError, match=r"1 value\(s\) \(decay rate 1\)"):
+        railtune.calibrate(build_problem(data, str(tmp_path / "cal.toml")))
 
 
 @dataclass(frozen=True)

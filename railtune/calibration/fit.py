@@ -76,7 +76,8 @@ NULL_SPACE_SHARE = 1e-3
 this component (its row's norm; 1 for a parameter the data do not depend on at all)."""
 
 _LARGEST_EXPONENT = 700.0
-"""Below ``ln`` of the largest float: an interval wider than ``exp(700)`` is unbounded anyway."""
+"""The widest log-scale interval, ``x exp(+-700)``: just below the largest float's ``ln``,
+so that an interval a poorly determined parameter would stretch beyond it stays finite."""
 
 AT_BOUND_RTOL = 1e-3
 """How close to a bound a fitted parameter counts as on it, as for a tuned design variable:
@@ -346,10 +347,10 @@ def fit(spec: CalibrationSpec, case: Case) -> Fit:
     clock = time.perf_counter()
     residuals = _Residuals(spec, case)
     n = len(spec.parameters)
-    count = sum(residuals.sizes.values())
+    sizes = {kind: size for kind, size in residuals.sizes.items() if spec.weight(kind) > 0}
+    count = sum(sizes.values())  # a kind weighing 0 tells the fit nothing
     if count < n:
-        kinds = ", ".join(f"{kind.replace('_', ' ')} {size}"
-                          for kind, size in residuals.sizes.items())
+        kinds = ", ".join(f"{kind.replace('_', ' ')} {size}" for kind, size in sizes.items())
         raise RailtuneError(
             f"the measurements give {count} value(s) ({kinds}) for {n} parameters to fit "
             f"({', '.join(spec.names)}): a fit needs at least as many values as parameters; "
@@ -404,7 +405,7 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
         k += size
     covariance = inverse @ (jac.T * variance) @ jac @ inverse
     sigma = np.sqrt(np.maximum(np.diag(covariance), 0.0))
-    null = _null_space(jac_z)
+    rank, null = _null_space(jac_z)
     standard_error, interval = {}, {}
     for i, (v, s) in enumerate(zip(params, sigma, strict=True)):
         if i in null:
@@ -426,8 +427,7 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
         why = (f"only its combination with {', '.join(others)} is seen" if others
                else "the measurements do not depend on it")
         not_identifiable[params[i].name] = (
-            f"{why} (the Jacobian has rank {p - _nullity(jac_z)} of {p}: it lies in the null "
-            f"space)")
+            f"{why} (the Jacobian has rank {rank} of {p}: it lies in the null space)")
     for i, v in enumerate(params):
         if i in null:
             continue
@@ -454,40 +454,35 @@ def _interval(x: float, sigma: float, v: DesignVariable) -> tuple[float, float]:
     A positive parameter's interval is ``x exp(+-1.96 sigma_ln)``, ``sigma_ln = sigma / x``
     for a linear one (the delta method): it stays positive however wide it is.
     """
-    sigma_ln = sigma if v.log else sigma / x if x > 0 and v.lower >= 0 else None
-    if sigma_ln is None:
+    if not v.log and not (x > 0 and v.lower >= 0):
         return (x - 1.96 * sigma, x + 1.96 * sigma)
-    spread = math.exp(min(1.96 * sigma_ln, _LARGEST_EXPONENT))  # a huge one is +-inf
+    sigma_ln = sigma if v.log else sigma / x
+    spread = math.exp(min(1.96 * sigma_ln, _LARGEST_EXPONENT))
     return (x / spread, x * spread)
 
 
-def _nullity(jac: np.ndarray) -> int:
-    """Return the dimension of ``jac``'s null space (singular values below :data:`RANK_RTOL`)."""
-    singular = np.linalg.svd(jac, compute_uv=False)
-    largest = float(singular[0]) if singular.size else 0.0
-    return jac.shape[1] - int(np.sum(singular > RANK_RTOL * largest)) if largest > 0 \
-        else jac.shape[1]
-
-
-def _null_space(jac: np.ndarray) -> dict[int, tuple[int, ...]]:
-    """Return the parameters in ``jac``'s null space, each with the others it shares it with.
+def _null_space(jac: np.ndarray) -> tuple[int, dict[int, tuple[int, ...]]]:
+    """Return ``jac``'s rank and its null space's parameters, each with those it shares it with.
 
     ``jac`` is the Jacobian of the weighted residuals by the scaled parameters (one
-    column per parameter, each over its whole range).  A parameter is in the null
+    column per parameter, each over its whole range); singular values below
+    :data:`RANK_RTOL` of the largest count as zero.  A parameter is in the null
     space when its row of that space's basis has a norm of at least
     :data:`NULL_SPACE_SHARE`.  One the residuals do not depend on (a column of
     zeros) stands alone; the others share the basis vectors they have a part in.
     """
-    nullity = _nullity(jac)
-    if nullity == 0:
-        return {}
     _, singular, vt = np.linalg.svd(jac, full_matrices=True)
-    basis = vt[jac.shape[1] - nullity:].T  # (p, nullity)
+    p = jac.shape[1]
+    floor = RANK_RTOL * float(singular[0]) if singular.size else 0.0
+    rank = int(np.sum(singular > floor)) if floor > 0 else 0
+    if rank == p:
+        return rank, {}
+    basis = vt[rank:].T  # (p, p - rank)
     inside = np.flatnonzero(np.linalg.norm(basis, axis=1) >= NULL_SPACE_SHARE)
-    unseen = np.linalg.norm(jac, axis=0) <= RANK_RTOL * float(singular[0])
+    unseen = np.linalg.norm(jac, axis=0) <= floor
     share = (np.abs(basis) >= NULL_SPACE_SHARE) & ~unseen[:, None]
-    return {int(i): tuple(int(j) for j in inside
-                          if j != i and np.any(share[i] & share[j])) for i in inside}
+    return rank, {int(i): tuple(int(j) for j in inside
+                                if j != i and np.any(share[i] & share[j])) for i in inside}
 
 
 def _at_bound(params: tuple[DesignVariable, ...], values: Mapping[str, float]) \
