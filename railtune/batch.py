@@ -265,7 +265,8 @@ def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | No
     ------
     RailtuneError
         For a path that does not exist, a folder without problem files, an
-        unknown objective kind, or two files with the same name.
+        unknown objective kind, a file given twice (itself or through its folder),
+        or two files with the same name.
     """
     for name in objectives or ():
         if name not in OBJECTIVES:
@@ -284,8 +285,13 @@ def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | No
         else:
             raise RailtuneError(f"{path}: no such problem file or folder")
     stems: dict[str, Path] = {}
+    seen: dict[Path, Path] = {}
     runs = []
     for path in files:
+        if path.resolve() in seen:  # the same problem solved twice would only cost time
+            raise RailtuneError(f"{path} is given twice (also as {seen[path.resolve()]}); "
+                                f"give each problem file once")
+        seen[path.resolve()] = path
         if path.stem in stems and stems[path.stem] != path:
             raise RailtuneError(f"{path} and {stems[path.stem]} would write the same result "
                                 f"file; rename one")

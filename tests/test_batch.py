@@ -370,3 +370,13 @@ def test_an_interrupted_dask_batch_leaves_nothing_queued_on_the_cluster(batch_di
             time.sleep(0.05)
         assert not cluster.scheduler.tasks  # nothing left queued on the cluster
     assert len(list((tmp_path / "out").glob("*.json"))) == 1
+
+
+def test_a_problem_file_given_twice_is_refused_before_any_solve(batch_dir, tmp_path, capsys):
+    one = batch_dir / "tune-d595-band-level.toml"
+    out = tmp_path / "o"
+    for twice in ([one, one], [batch_dir, one]):
+        assert main(["batch", *map(str, twice), "--out", str(out)]) == 2
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert f"{one} is given twice" in line and "give each problem file once" in line
+        assert not out.exists()
