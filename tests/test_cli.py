@@ -98,6 +98,19 @@ def test_unwritable_output_is_refused_before_computing(problems_dir, tmp_path, c
     assert not out.exists()
 
 
+@pytest.mark.parametrize(("command", "option", "name", "allowed"), [
+    ("receptance", "--out", "r.json", ".csv"), ("noise", "--out", "n.txt", ".csv"),
+    ("solve", "--out", "tuned.csv", ".json"), ("calibrate", "--out", "fit.json", ".toml"),
+    ("calibrate", "--json", "fit.toml", ".json")])
+def test_an_output_whose_suffix_is_not_its_format_is_refused(problems_dir, tmp_path, capsys,
+                                                             command, option, name, allowed):
+    out = tmp_path / name
+    assert main([command, str(problems_dir / "paper-d595-bare.toml"), option, str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert f"{option} {out}:" in line and f"ending in {allowed}" in line
+    assert not out.exists()
+
+
 def test_installed_command_has_no_traceback(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "x"\n[rail]\npreset = "UIC60"\n')

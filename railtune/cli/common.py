@@ -17,14 +17,26 @@ from railtune.core.files import save_figure_atomic
 if TYPE_CHECKING:
     from railtune.problem import Problem
 
-__all__ = ["PLOT_FORMATS", "check_outputs", "damper_lines", "file_output", "load",
-           "plot_output", "warned"]
+__all__ = ["OUTPUT_FORMATS", "PLOT_FORMATS", "check_outputs", "damper_lines", "file_output",
+           "load", "plot_output", "warned"]
 
 PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff",
                 ".webp")
 """Image formats ``--plot`` writes, by suffix."""
 
 _OUTPUT_EXAMPLES = {"--out": "result.csv", "--plot": "plot.png", "--json": "fit.json"}
+
+OUTPUT_FORMATS = {
+    ("receptance", "--out"): (".csv",),
+    ("decay-rate", "--out"): (".csv",),
+    ("noise", "--out"): (".csv",),
+    ("bloch", "--out"): (".csv",),
+    ("solve", "--out"): (".json",),
+    ("calibrate", "--out"): (".toml",),
+    ("calibrate", "--json"): (".json",),
+}
+"""The suffixes each command's ``--out`` and ``--json`` may have, by the format they write:
+a table in CSV, a result in JSON, a problem file in TOML (``--plot`` takes :data:`PLOT_FORMATS`)."""
 
 
 def load(path: str) -> tuple[Problem, tuple[str, ...]]:
@@ -106,7 +118,8 @@ def check_outputs(args: argparse.Namespace) -> None:
 
     An output must name a file (not a folder) in an existing folder that can be
     written; an existing file must be writable; ``--out``, ``--plot`` and
-    ``--json`` must differ.  The messages name the path as the user gave it.
+    ``--json`` must differ, and each must end in a suffix of the format it gets
+    (:data:`OUTPUT_FORMATS`).  The messages name the path as the user gave it.
     ``batch`` and ``report`` check their own outputs, before any work.
     """
     if args.command in ("batch", "report"):
@@ -131,6 +144,11 @@ def check_outputs(args: argparse.Namespace) -> None:
         if option == "--plot" and target.suffix.lower() not in PLOT_FORMATS:
             raise RailtuneError(f"--plot {path}: unknown image format; use one of "
                                 f"{', '.join(PLOT_FORMATS)}")
+        allowed = OUTPUT_FORMATS.get((args.command, option))
+        if allowed is not None and target.suffix.lower() not in allowed:
+            raise RailtuneError(f"{option} {path}: {args.command} writes "
+                                f"{allowed[0][1:].upper()} there; give a name ending in "
+                                f"{' or '.join(allowed)}")
     for (a, first), (b, second) in itertools.combinations(given, 2):
         if Path(first).resolve() == Path(second).resolve():
             raise RailtuneError(f"{a} and {b} are the same file {first}; give two names")
