@@ -479,6 +479,7 @@ def test_rail_without_perimeter_and_problem_without_noise_are_refused(problems_d
 
 def test_presets_carry_perimeters_and_the_receptance_ignores_them(problems_dir):
     assert {name: p["perimeter"] for name, p in railtune.RAIL_PRESETS.items()} == {
+        "49E1": 0.586, "54E1": 0.633, "60E1": 0.6765,
         "UIC49": 0.586, "UIC54": 0.633, "UIC60": 0.6765}
     data = tomllib.loads((problems_dir / "paper-d595-damped.toml").read_text())
     data["frequencies"]["count"] = 30

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import railtune
+from railtune.model.presets import UIC_ALIASES
 from railtune.problemfile.builder import build_problem
 
 
@@ -39,6 +40,21 @@ def test_preset_fills_rail_keys(problems_dir):
     problem = railtune.load_problem(problems_dir / "uic60-d600-damped.toml")
     assert problem.track.rail.mass_per_length == railtune.RAIL_PRESETS["UIC60"]["mass_per_length"]
     assert problem.track.rail.second_moment_of_area == pytest.approx(3038.3e-8)
+
+
+def test_en_13674_names_are_the_presets_and_the_uic_names_their_aliases(problems_dir):
+    data = _paper(problems_dir)
+    rails = {}
+    for name in ("60E1", "UIC60", "49E1"):
+        data["rail"] = {"preset": name}
+        rails[name] = build_problem(data, "case.toml").track.rail
+    assert rails["60E1"] == rails["UIC60"] != rails["49E1"]
+    for uic, en in UIC_ALIASES.items():
+        assert railtune.RAIL_PRESETS[uic] is railtune.RAIL_PRESETS[en]
+    with pytest.raises(railtune.RailtuneError, match=r"unknown rail preset '60e1'; did you "
+                       r"mean '60E1'\? .*'49E1', '54E1', '60E1', 'UIC49', 'UIC54', 'UIC60'"):
+        railtune.Rail(**railtune.RAIL_PRESETS["60e1"])
+    assert railtune.RAIL_PRESETS.get("60e1") is None and "60e1" not in railtune.RAIL_PRESETS
 
 
 def test_positions_and_log_grid(problems_dir):
@@ -88,7 +104,7 @@ BAD = [
                                       '"one-mass"', '"three-mass"', '"parallel"']),
     ("damper", "mounting", "upside-down", ["[damper] mounting", "m1-on-rail"]),
     ("rail", "theory", "bernoulli", ["[rail] theory", "euler-bernoulli"]),
-    ("rail", "preset", "UIC61", ["[rail] preset", "UIC60"]),
+    ("rail", "preset", "UIC61", ["[rail] preset", "UIC60", "60E1"]),
     ("rail", "loss_factor", -1.0, ["[rail] loss_factor", ">= 0"]),
     ("rail", "area", "big", ["[rail] area", "must be a number in m^2"]),
     ("excitation", "force_at", 500.0, ["[excitation] force_at", "off the modelled rail"]),

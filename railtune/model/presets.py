@@ -3,7 +3,8 @@
 Section values (mass per length, area, second moment of area about the
 horizontal axis) are the profile data of EN 13674-1:2011 (Vignole railway rails
 46 kg/m and above, profiles 49E1, 54E1, 60E1, formerly UIC 49, UIC 54, UIC 60) as
-commonly tabulated by rail manufacturers.  Material constants are those of the
+commonly tabulated by rail manufacturers.  Each preset is named by its EN
+profile; the UIC name is an alias for the same section (:data:`UIC_ALIASES`).  Material constants are those of the
 paper (E = 210 GPa, G = 80.8 GPa) and the shear coefficient kappa = 0.4 usual for
 vertical bending of rails (Thompson, Railway Noise and Vibration, 2009, sec. 3.2).
 Check them against your own copy of the standard; any rail value given
@@ -36,26 +37,60 @@ section values are; it was computed:
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from types import MappingProxyType
 
-__all__ = ["RAIL_PRESETS"]
+from railtune.core.errors import RailtuneError
+from railtune.core.registry import Registry
+
+__all__ = ["RAIL_PRESETS", "UIC_ALIASES", "UnknownPresetError"]
 
 _STEEL = {"youngs_modulus": 210e9, "shear_modulus": 80.8e9, "shear_coefficient": 0.4}
 
-RAIL_PRESETS = MappingProxyType(
-    {
-        "UIC49": MappingProxyType(
-            {**_STEEL, "mass_per_length": 49.39, "area": 62.92e-4,
-             "second_moment_of_area": 1816.0e-8, "perimeter": 0.586}
-        ),
-        "UIC54": MappingProxyType(
-            {**_STEEL, "mass_per_length": 54.77, "area": 69.77e-4,
-             "second_moment_of_area": 2337.9e-8, "perimeter": 0.633}
-        ),
-        "UIC60": MappingProxyType(
-            {**_STEEL, "mass_per_length": 60.21, "area": 76.70e-4,
-             "second_moment_of_area": 3038.3e-8, "perimeter": 0.6765}
-        ),
-    }
+
+class UnknownPresetError(RailtuneError, KeyError):
+    """An unknown rail preset: it names the known ones, and is the KeyError a mapping raises.
+
+    A :class:`~railtune.core.errors.RailtuneError` so that a script's mistake reads
+    like any other railtune error; a KeyError so that ``RAIL_PRESETS.get`` and ``in``
+    behave as on any mapping.
+    """
+
+    __str__ = BaseException.__str__  # the message itself, not KeyError's repr of it
+
+
+class _RailPresets(Registry[Mapping[str, float]]):
+    """The rail presets: ``RAIL_PRESETS["60E1"]`` fails on an unknown name as ``lookup`` does."""
+
+    def __getitem__(self, name: str) -> Mapping[str, float]:
+        try:
+            return self.lookup(name)
+        except RailtuneError as exc:
+            raise UnknownPresetError(str(exc)) from None
+
+
+_SECTIONS = {
+    "49E1": MappingProxyType(
+        {**_STEEL, "mass_per_length": 49.39, "area": 62.92e-4,
+         "second_moment_of_area": 1816.0e-8, "perimeter": 0.586}
+    ),
+    "54E1": MappingProxyType(
+        {**_STEEL, "mass_per_length": 54.77, "area": 69.77e-4,
+         "second_moment_of_area": 2337.9e-8, "perimeter": 0.633}
+    ),
+    "60E1": MappingProxyType(
+        {**_STEEL, "mass_per_length": 60.21, "area": 76.70e-4,
+         "second_moment_of_area": 3038.3e-8, "perimeter": 0.6765}
+    ),
+}
+
+UIC_ALIASES = MappingProxyType({"UIC49": "49E1", "UIC54": "54E1", "UIC60": "60E1"})
+"""The UIC names of the EN 13674-1 profiles, each the same section as its EN name."""
+
+RAIL_PRESETS = _RailPresets(
+    "rail preset",
+    {**_SECTIONS, **{alias: _SECTIONS[name] for alias, name in UIC_ALIASES.items()}},
 )
-"""Rail presets by name: keyword arguments of :class:`railtune.model.rail.Rail`."""
+"""Rail presets by name, the EN 13674-1 names and then their UIC aliases: keyword
+arguments of :class:`railtune.model.rail.Rail`.  An unknown name raises
+:class:`UnknownPresetError`, naming the known ones."""
