@@ -4,9 +4,9 @@ Section values (mass per length, area, second moment of area about the
 horizontal axis) are the profile data of EN 13674-1:2011 (Vignole railway rails
 46 kg/m and above, profiles 49E1, 54E1, 60E1, formerly UIC 49, UIC 54, UIC 60) as
 commonly tabulated by rail manufacturers.  Each preset is named by its EN
-profile; the UIC name is an alias for the same section (:data:`UIC_ALIASES`).  Material constants are those of the
-paper (E = 210 GPa, G = 80.8 GPa) and the shear coefficient kappa = 0.4 usual for
-vertical bending of rails (Thompson, Railway Noise and Vibration, 2009, sec. 3.2).
+profile; the UIC name is an alias for the same section (:data:`UIC_ALIASES`).
+Material constants are those of the paper (E = 210 GPa, G = 80.8 GPa) and the
+shear coefficient kappa = 0.4 usual for vertical bending of rails (Thompson, Railway Noise and Vibration, 2009, sec. 3.2).
 Check them against your own copy of the standard; any rail value given
 alongside a preset overrides it.
 
