@@ -6,8 +6,8 @@ horizontal axis) are the profile data of EN 13674-1:2011 (Vignole railway rails
 commonly tabulated by rail manufacturers.  Each preset is named by its EN
 profile; the UIC name is an alias for the same section (:data:`UIC_ALIASES`).
 Material constants are those of the paper (E = 210 GPa, G = 80.8 GPa) and the
-shear coefficient kappa = 0.4 usual for vertical bending of rails (Thompson, Railway Noise and Vibration, 2009, sec. 3.2).
-Check them against your own copy of the standard; any rail value given
+shear coefficient kappa = 0.4 usual for vertical bending of rails (Thompson,
+Railway Noise and Vibration, 2009, sec. 3.2).  Check them against your own copy of the standard; any rail value given
 alongside a preset overrides it.
 
 The paper itself gives only m = 49.3 kg/m, E, G and kappa for its UIC 49 rail;
