@@ -7,8 +7,8 @@ commonly tabulated by rail manufacturers.  Each preset is named by its EN
 profile; the UIC name is an alias for the same section (:data:`UIC_ALIASES`).
 Material constants are those of the paper (E = 210 GPa, G = 80.8 GPa) and the
 shear coefficient kappa = 0.4 usual for vertical bending of rails (Thompson,
-Railway Noise and Vibration, 2009, sec. 3.2).  Check them against your own copy of the standard; any rail value given
-alongside a preset overrides it.
+Railway Noise and Vibration, 2009, sec. 3.2).  Check them against your own copy
+of the standard; any rail value given alongside a preset overrides it.
 
 The paper itself gives only m = 49.3 kg/m, E, G and kappa for its UIC 49 rail;
 its problem files take I = 1816 cm^4 from the 49E1 profile and A = m / 7850 kg/m^3
