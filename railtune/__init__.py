@@ -34,6 +34,7 @@ _EXPORTS: dict[str, str] = {
     "ConvergenceWarning": "railtune.core.errors",
     "ProblemFileError": "railtune.problemfile.errors",
     "RailtuneError": "railtune.core.errors",
+    "RailtuneWarning": "railtune.core.errors",
     "TrackTooShortError": "railtune.core.errors",
     "BeamTheory": "railtune.model.rail",
     "Rail": "railtune.model.rail",
@@ -84,6 +85,7 @@ __all__ = [
     "ProblemFileError",
     "Rail",
     "RailtuneError",
+    "RailtuneWarning",
     "ReceptanceResult",
     "SolveResult",
     "Status",
@@ -132,7 +134,12 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from railtune.analysis.noise.model import NoiseSpec, rolling_noise
     from railtune.analysis.noise.result import NoiseResult
     from railtune.analysis.results import DecayRateResult, ReceptanceResult
-    from railtune.core.errors import ConvergenceWarning, RailtuneError, TrackTooShortError
+    from railtune.core.errors import (
+        ConvergenceWarning,
+        RailtuneError,
+        RailtuneWarning,
+        TrackTooShortError,
+    )
     from railtune.model.case import Case
     from railtune.model.dampers import (
         Mounting,

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from railtune.core.errors import ConvergenceWarning, RailtuneError
+from railtune.core.errors import ConvergenceWarning, RailtuneError, RailtuneWarning
 from railtune.core.files import write_bytes_atomic, write_text_atomic
 from railtune.core.records import OMIT_EMPTY, Record
 from railtune.objectives import OBJECTIVES
@@ -338,7 +338,9 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[RunRecord, bytes | None]:
     name = Path(run.path).stem
     noise = result = png = error = None
     try:
-        problem = load_problem(run.path)
+        with warnings.catch_warnings():  # a worker's stderr is no place for them
+            warnings.simplefilter("ignore", RailtuneWarning)
+            problem = load_problem(run.path)
         name = problem.name
         spec = problem.tuning.noise if problem.tuning is not None else None
         if spec is not None:  # the solve record does not say what its noise metrics cover
@@ -351,6 +353,7 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[RunRecord, bytes | None]:
             objective = make_objective(run.objective, problem.tuning.objective.band)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
+            warnings.simplefilter("ignore", RailtuneWarning)
             result = solve(problem, objective)
     except RailtuneError as exc:
         error = str(exc)

@@ -8,7 +8,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from railtune.analysis.noise.model import NoiseSpec
+from railtune.core.checks import damper_grid_slip, warn
 from railtune.model.case import Case
+from railtune.model.dampers.base import Damper
 from railtune.model.track import Track
 from railtune.tuning.spec import TuningSpec
 
@@ -45,6 +47,12 @@ class Problem:
         The measurements and the support parameters to fit to them
         (:func:`railtune.calibrate`).  The case's support holds the parameters'
         initial values (or midpoints) until then.
+
+    Warns
+    -----
+    RailtuneWarning
+        For a reference damper whose natural frequencies all miss the grid (the
+        case warns about its own damper and grid, the noise spec about its speeds).
     """
 
     name: str
@@ -54,6 +62,12 @@ class Problem:
     tuning: TuningSpec | None = None
     noise: NoiseSpec | None = None
     calibration: CalibrationSpec | None = None
+
+    def __post_init__(self) -> None:
+        # the case checks its damper against the grid; the reference damper is the problem's
+        reference = self.tuning.reference if self.tuning is not None else None
+        if isinstance(reference, Damper):
+            warn([damper_grid_slip(reference, self.frequency, field="reference_damper")])
 
     @property
     def track(self) -> Track:

@@ -82,7 +82,7 @@ def test_the_warnings_given_before_an_error_are_printed_with_it(problems_dir, mo
     def refuse(*args, **kwargs):
         raise RailtuneError("cannot compute this track")
 
-    monkeypatch.setattr(plausibility, "damper_warnings", lambda problem: ["k1 looks like kN/m"])
+    monkeypatch.setattr(plausibility, "warning_lines", lambda problem: ["k1 looks like kN/m"])
     monkeypatch.setattr(compute, "decay_rate", refuse)
     assert main(["decay-rate", str(problems_dir / "paper-d595-decay-rate.toml")]) == 2
     assert capsys.readouterr().err == ("railtune: warning: k1 looks like kN/m\n"

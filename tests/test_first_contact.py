@@ -11,7 +11,7 @@ import railtune
 from railtune.cli import main
 from railtune.problemfile import builder
 from railtune.problemfile.builder import build_problem
-from railtune.problemfile.plausibility import damper_warnings, natural_frequencies
+from railtune.problemfile.plausibility import natural_frequencies, warning_lines
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -147,14 +147,14 @@ def test_a_stiffness_meant_in_mn_per_m_warns_and_still_runs(problems_dir, tmp_pa
 
 def test_a_heavy_damper_warns(problems_dir):
     problem = build_problem(_damped(problems_dir, m1=36.5, m2=35.14), "heavy.toml")
-    (warning,) = damper_warnings(problem)
+    (warning,) = warning_lines(problem)
     assert warning == ("heavy.toml: [damper]: total mass 71.64 kg per bay is implausible for a "
                        "rail damper (more than 50 kg); check the units (masses in kg)")
 
 
 def test_a_plausible_damper_and_the_bare_track_do_not_warn(problems_dir):
-    assert damper_warnings(build_problem(_damped(problems_dir), "paper.toml")) == []
-    assert damper_warnings(railtune.load_problem(problems_dir / "paper-d595-bare.toml")) == []
+    assert warning_lines(build_problem(_damped(problems_dir), "paper.toml")) == []
+    assert warning_lines(railtune.load_problem(problems_dir / "paper-d595-bare.toml")) == []
 
 
 def test_a_tuning_file_checks_its_start_and_its_reference(problems_dir):
@@ -162,7 +162,7 @@ def test_a_tuning_file_checks_its_start_and_its_reference(problems_dir):
     data["damper"]["k1"] = {"min": 100.0, "max": 300.0}  # MN/m written as N/m
     data["damper"]["k2"] = {"min": 100.0, "max": 300.0}
     data["reference_damper"] = {"model": "one-mass", "m1": 80.0, "k1": 50e6, "eta1": 0.3}
-    warnings = damper_warnings(build_problem(data, "tune.toml"))
+    warnings = warning_lines(build_problem(data, "tune.toml"))
     assert len(warnings) == 2
     assert warnings[0].startswith("tune.toml: [damper] (free parameters at their initial values "
                                   "or midpoints): the natural frequencies")

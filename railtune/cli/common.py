@@ -6,12 +6,13 @@ import argparse
 import contextlib
 import itertools
 import os
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railtune.cli.result import Output
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import RailtuneError, RailtuneWarning
 from railtune.core.files import save_figure_atomic
 
 if TYPE_CHECKING:
@@ -40,15 +41,18 @@ a table in CSV, a result in JSON, a problem file in TOML (``--plot`` takes :data
 
 
 def load(path: str) -> tuple[Problem, tuple[str, ...]]:
-    """Return the problem file's problem and a warning for each implausible damper.
+    """Return the problem file's problem and a warning line for each unit slip.
 
-    The computation still runs; the warnings are the command's to print.
+    The computation still runs; the warnings are the command's to print, once: the
+    :class:`~railtune.core.errors.RailtuneWarning` the loading emits is held back.
     """
     from railtune.problemfile.builder import load_problem
-    from railtune.problemfile.plausibility import damper_warnings
+    from railtune.problemfile.plausibility import warning_lines
 
-    problem = load_problem(path)
-    return problem, tuple(damper_warnings(problem))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RailtuneWarning)
+        problem = load_problem(path)
+    return problem, tuple(warning_lines(problem))
 
 
 @contextlib.contextmanager
@@ -126,6 +130,9 @@ def check_outputs(args: argparse.Namespace) -> None:
         return
     given = [(o, p) for o, p in (("--out", args.out), ("--plot", args.plot),
                                  ("--json", getattr(args, "json", None))) if p]
+    for (a, first), (b, second) in itertools.combinations(given, 2):
+        if Path(first).resolve() == Path(second).resolve():
+            raise RailtuneError(f"{a} and {b} are the same file {first}; give two names")
     for option, path in given:
         target = Path(path)
         parent = target.parent
@@ -149,6 +156,3 @@ def check_outputs(args: argparse.Namespace) -> None:
             raise RailtuneError(f"{option} {path}: {args.command} writes "
                                 f"{allowed[0][1:].upper()} there; give a name ending in "
                                 f"{' or '.join(allowed)}")
-    for (a, first), (b, second) in itertools.combinations(given, 2):
-        if Path(first).resolve() == Path(second).resolve():
-            raise RailtuneError(f"{a} and {b} are the same file {first}; give two names")

@@ -26,12 +26,13 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from railtune.cli.common import check_outputs
 from railtune.cli.parser import build_parser
 from railtune.cli.result import EXIT_BAD_INPUT, CommandResult
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import RailtuneError, RailtuneWarning
 from railtune.core.registry import Registry
 
 __all__ = ["BLAS_THREAD_VARIABLES", "COMMANDS", "EXIT_INTERRUPTED", "main"]
@@ -98,7 +99,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "batch":  # the workers draw <run>.png; forked or spawned, they
             os.environ["MPLBACKEND"] = "Agg"  # read the backend from the environment
         command = importlib.import_module(COMMANDS.lookup(args.command))
-        result: CommandResult = command.run(args)
+        with warnings.catch_warnings():  # unit slips: said once, as the command's lines
+            warnings.simplefilter("ignore", RailtuneWarning)  # (cli.common.load)
+            result: CommandResult = command.run(args)
         lines = _written(result)
     except RailtuneError as exc:  # its notes: the warnings given before it (cli.common.warned)
         for note in getattr(exc, "__notes__", ()):

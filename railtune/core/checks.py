@@ -11,21 +11,34 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Protocol
 
-from railtune.core.errors import RailtuneError
+import numpy as np
+
+from railtune.core.errors import RailtuneError, RailtuneWarning
 
 __all__ = [
+    "LOWEST_ASSESSED_SPEED_KMH",
+    "LOWEST_GRID_TOP_HZ",
+    "PLAUSIBLE_DAMPER_MASS_KG",
     "QUANTITIES",
+    "BlockedDamper",
     "Quantity",
+    "blocked_natural_frequencies",
     "check_fields",
     "check_positive",
     "check_quantity",
+    "damper_grid_slip",
+    "damper_mass_slip",
     "field_quantity",
+    "grid_slip",
     "quantity_field",
+    "speed_slips",
+    "warn",
 ]
 
 
@@ -185,3 +198,102 @@ def check_fields(component: Any) -> None:
         if quantity is not None:
             value = check_quantity(owner, f.name, getattr(component, f.name), quantity)
             object.__setattr__(component, f.name, value)
+
+
+# Unit slips: values inside their plausible range that are still most likely a wrong unit.
+# They are warned about (RailtuneWarning) when a model or problem is built, not refused.
+
+PLAUSIBLE_DAMPER_MASS_KG = 50.0
+"""Largest plausible damper mass per bay, kg: rail dampers weigh a few to some 30 kg
+per bay; more usually means a mass given in the wrong unit."""
+
+LOWEST_ASSESSED_SPEED_KMH = 50.0
+"""Lowest train speed, km/h, at which rolling noise is usually assessed: below it a
+speed is more likely given in m/s (22, 33, 44 m/s are 80, 120, 160 km/h)."""
+
+LOWEST_GRID_TOP_HZ = 50.0
+"""Lowest plausible top of a frequency grid, Hz: a track's receptance matters from
+some 50 Hz to 5 kHz, so a grid that ends below 50 Hz is most likely in kHz."""
+
+
+class BlockedDamper(Protocol):
+    """What the unit-slip checks read of a damper on a blocked rail."""
+
+    @property
+    def total_mass(self) -> float:
+        """Mass per bay, kg."""
+
+    def matrices(self) -> tuple[Any, Any]:
+        """Return the blocked-rail stiffness (N/m) and mass (kg) matrices (K, M)."""
+
+
+def blocked_natural_frequencies(damper: BlockedDamper) -> tuple[float, ...]:
+    """Return the damper's blocked-rail natural frequencies, Hz, ascending (numpy only).
+
+    The eigenvalues of ``M^-1/2 K M^-1/2`` (the mass matrix is diagonal), without
+    loading SciPy, so that every damper can be checked when it is built.
+    """
+    k, m = damper.matrices()
+    scale = 1.0 / np.sqrt(np.diag(np.asarray(m, dtype=float)))
+    eig = np.linalg.eigvalsh(scale[:, None] * np.asarray(k, dtype=float) * scale[None, :])
+    return tuple(float(math.sqrt(max(lam, 0.0)) / (2 * math.pi)) for lam in np.sort(eig))
+
+
+def damper_mass_slip(damper: BlockedDamper, field: str = "damper") -> RailtuneWarning | None:
+    """Return a warning if the damper is heavier than :data:`PLAUSIBLE_DAMPER_MASS_KG`."""
+    mass = damper.total_mass
+    if mass <= PLAUSIBLE_DAMPER_MASS_KG:
+        return None
+    return RailtuneWarning(f"total mass {mass:.4g} kg per bay is implausible for a rail "
+                           f"damper (more than {PLAUSIBLE_DAMPER_MASS_KG:g} kg); check the "
+                           f"units (masses in kg)", field=field)
+
+
+def grid_slip(frequency: np.ndarray) -> RailtuneWarning | None:
+    """Return a warning if the grid ends below :data:`LOWEST_GRID_TOP_HZ` (likely kHz)."""
+    top = float(np.max(frequency))
+    if top >= LOWEST_GRID_TOP_HZ:
+        return None
+    return RailtuneWarning(f"the frequency grid ends at {top:g} Hz, below "
+                           f"{LOWEST_GRID_TOP_HZ:g} Hz, where a track is hardly assessed; "
+                           f"were the frequencies given in kHz? (frequencies in Hz: 5 kHz "
+                           f"is 5000)", field="frequencies.max", value=top)
+
+
+def damper_grid_slip(damper: BlockedDamper, frequency: np.ndarray,
+                     field: str = "damper") -> RailtuneWarning | None:
+    """Return a warning if every natural frequency of the damper misses the grid.
+
+    ``k1 = 120`` written for 120 MN/m puts them near 1 Hz.  A grid that is itself
+    implausible (:func:`grid_slip`) is blamed instead of the stiffnesses.
+    """
+    lo, hi = float(np.min(frequency)), float(np.max(frequency))
+    if hi < LOWEST_GRID_TOP_HZ:
+        return None
+    natural = blocked_natural_frequencies(damper)
+    if any(lo <= n <= hi for n in natural):
+        return None
+    shown = ", ".join(f"{n:.3g} Hz" for n in natural)
+    return RailtuneWarning(f"the natural frequencies {shown} all lie outside the grid "
+                           f"{lo:g}-{hi:g} Hz, so the damper hardly acts there; check the "
+                           f"units (stiffnesses in N/m: 120 MN/m is 120e6)", field=field)
+
+
+def speed_slips(speeds: Sequence[float]) -> list[RailtuneWarning]:
+    """Return a warning for each speed below :data:`LOWEST_ASSESSED_SPEED_KMH` (likely m/s)."""
+    return [RailtuneWarning(f"a train speed of {v:g} km/h: rolling noise is rarely assessed "
+                            f"below {LOWEST_ASSESSED_SPEED_KMH:g} km/h; was it given in m/s? "
+                            f"(speeds in km/h: {v:g} m/s is {v * 3.6:g} km/h)",
+                            field="noise.speed", value=v)
+            for v in speeds if v < LOWEST_ASSESSED_SPEED_KMH]
+
+
+def warn(slips: Iterable[RailtuneWarning | None], stacklevel: int = 3) -> None:
+    """Emit each warning of ``slips`` (None: nothing to say), pointing at the caller's caller.
+
+    The default ``stacklevel`` names the line that built the component whose
+    ``__post_init__`` calls this.
+    """
+    for slip in slips:
+        if slip is not None:
+            warnings.warn(slip, stacklevel=stacklevel + 1)

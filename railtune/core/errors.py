@@ -7,7 +7,7 @@ what to do; the command line prints it on one line and exits with status 2.
 
 from __future__ import annotations
 
-__all__ = ["ConvergenceWarning", "RailtuneError", "TrackTooShortError"]
+__all__ = ["ConvergenceWarning", "RailtuneError", "RailtuneWarning", "TrackTooShortError"]
 
 
 class RailtuneError(ValueError):
@@ -54,3 +54,28 @@ class ConvergenceWarning(RuntimeWarning):
     infinite track's periodic tail when it has not converged; callers filter this
     class, never every RuntimeWarning.
     """
+
+
+class RailtuneWarning(UserWarning):
+    """A valid input that is probably not what was meant: most often a unit slip.
+
+    Emitted when a model or a problem is built (a damper of 3650 kg, natural
+    frequencies that all miss the grid, a grid in kHz, a speed in m/s), so that a
+    script sees what the command line prints.  It carries the field path and value
+    as :class:`RailtuneError` does, for the problem-file layer to name the file's key.
+
+    Parameters
+    ----------
+    message : str
+        What looks wrong and the likely unit, without naming a file's syntax.
+    field : str, optional
+        The dotted path of the input, relative to a problem (``"noise.speed"``).
+    value : object, optional
+        The value warned about.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None,
+                 value: object = None) -> None:
+        super().__init__(message)
+        self.field = field
+        self.value = value

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
@@ -37,7 +38,7 @@ from railtune.analysis.noise.radiation import (
 )
 from railtune.analysis.noise.roughness import ROUGHNESS_PRESETS, RoughnessSpectrum
 from railtune.analysis.noise.wheel import WHEEL_PRESETS, WheelTransfer
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import RailtuneError, RailtuneWarning
 from railtune.model.case import Case
 from railtune.model.dampers import DAMPER_MODELS, Damper
 from railtune.model.presets import RAIL_PRESETS
@@ -47,6 +48,7 @@ from railtune.model.track import Track
 from railtune.optim.variables import DesignVariable
 from railtune.problem import Problem
 from railtune.problemfile.errors import ProblemFileError, in_file, in_section
+from railtune.problemfile.plausibility import located_warning, problem_warnings
 from railtune.problemfile.reader import Reader
 from railtune.problemfile.schema import (
     ANALYSIS_SECTIONS,
@@ -338,7 +340,36 @@ def build_problem(data: Mapping, source: str = "<memory>",
     ------
     ProblemFileError
         On any invalid, missing or unknown key.
+
+    Warns
+    -----
+    RailtuneWarning
+        For each unit slip (:func:`railtune.problemfile.plausibility.problem_warnings`),
+        naming the file and the key, once: the components' own warnings, which
+        cannot name them, are held back; on an error they become its notes.
     """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RailtuneWarning)
+        try:
+            problem = _build(data, source, tuning_sections)
+        except RailtuneError as exc:  # a unit slip is often why: the warning goes with it
+            notes = dict.fromkeys(str(located_warning(w.message, source)) for w in caught
+                                  if isinstance(w.message, RailtuneWarning))
+            for note in notes:
+                exc.add_note(note)
+            raise
+    for other in caught:  # what is not a unit slip, as it came
+        if not issubclass(other.category, RailtuneWarning):
+            warnings.warn_explicit(other.message, other.category, other.filename,
+                                   other.lineno)
+    if tuning_sections is not None:  # a scenario variant's slips are its file's
+        for slip in problem_warnings(problem):
+            warnings.warn(slip, stacklevel=2)
+    return problem
+
+
+def _build(data: Mapping, source: str, tuning_sections: tuple[str, ...] | None) -> Problem:
+    """Return the problem of :func:`build_problem`, its components' warnings left to it."""
     reader = Reader(source)
     if not isinstance(data, Mapping):
         raise ProblemFileError(f"{source}: the problem must be a TOML document of tables")
@@ -387,7 +418,7 @@ def build_problem(data: Mapping, source: str = "<memory>",
     if fitted or "measurement" in data:
         problem = dataclasses.replace(problem, calibration=_calibration(reader, data, fitted))
     spec = tuning_spec(reader, data, problem, variables, tuning_sections,
-                       rebuild=lambda merged, where: build_problem(merged, where, None))
+                       rebuild=lambda merged, where: _build(merged, where, None))
     if spec is not None and "reference_damper" in tuning_sections:
         with in_section(source, "reference_damper"):
             reference, _ = _damper(reader, data, "reference_damper")

@@ -1,66 +1,81 @@
-"""Warnings for a problem that is valid but probably not what was meant.
+"""Warnings for a problem that is valid but probably not what was meant, in the file's words.
 
 Every value of a problem file is checked against its plausible range when it
-is read; what one value cannot show is caught here, on the damper as a whole:
-natural frequencies that all miss the frequency grid (``k1 = 120`` written for
-120 MN/m puts them near 1 Hz), or more mass per bay than a rail damper has.
-The problem still runs; the command line prints each warning on one line.
+is read; what one value cannot show is a unit slip the components warn about
+when they are built (:data:`railtune.core.checks.PLAUSIBLE_DAMPER_MASS_KG` and the
+rows beside it): natural frequencies that all miss the frequency grid (``k1 =
+120`` written for 120 MN/m puts them near 1 Hz), more mass per bay than a rail
+damper has, a grid in kHz, a speed in m/s.  Here the same checks are run on a
+loaded problem and each warning names the file and its key; the problem still
+runs, and the command line prints each warning on one line.
 """
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
+from railtune.core.checks import (
+    blocked_natural_frequencies,
+    damper_grid_slip,
+    damper_mass_slip,
+    grid_slip,
+    speed_slips,
+)
+from railtune.core.errors import RailtuneWarning
 from railtune.model.dampers import Damper
 from railtune.problem import Problem
+from railtune.problemfile.errors import show_value, where
 
-__all__ = ["PLAUSIBLE_DAMPER_MASS_KG", "damper_warnings", "natural_frequencies"]
+__all__ = ["located_warning", "natural_frequencies", "problem_warnings", "warning_lines"]
 
-PLAUSIBLE_DAMPER_MASS_KG = 50.0
-"""Largest plausible damper mass per bay, kg: rail dampers weigh a few to some 30 kg
-per bay; more usually means a mass given in the wrong unit."""
+natural_frequencies = blocked_natural_frequencies
+"""The damper's blocked-rail natural frequencies, Hz, ascending, without SciPy."""
 
 
-def natural_frequencies(damper: Damper) -> tuple[float, ...]:
-    """Return the damper's blocked-rail natural frequencies, Hz, ascending (numpy only).
+def _raw_warnings(problem: Problem) -> list[RailtuneWarning | None]:
+    """Return the unit slips of ``problem``'s grid, dampers and speeds (None: no slip)."""
+    f = problem.frequency
+    slips: list[RailtuneWarning | None] = [grid_slip(f)]
+    dampers = [("damper", problem.track.damper)]
+    if problem.tuning is not None:
+        dampers.append(("reference_damper", problem.tuning.reference))
+    for field, damper in dampers:
+        if isinstance(damper, Damper):  # none, or a mix built in code: no product
+            slips += [damper_grid_slip(damper, f, field), damper_mass_slip(damper, field)]
+    if problem.noise is not None:
+        slips += speed_slips(problem.noise.speeds)
+    return slips
 
-    The same eigenvalues as :meth:`railtune.model.dampers.Damper.natural_frequencies`
-    (the mass matrix is diagonal: ``M^-1/2 K M^-1/2`` is symmetric), without
-    loading SciPy, so that the analysis commands can check every damper.
+
+def located_warning(slip: RailtuneWarning, source: str, *,
+                    tuning: bool = False) -> RailtuneWarning:
+    """Return ``slip`` naming ``source`` and its key (``file: [noise] speed = 22: ...``).
+
+    A field without a dot is a section, a damper (``file: [damper]: ...``); on a tuning
+    file (``tuning``) the damper has its free parameters at their ``initial`` values
+    or midpoints, which the message says.
     """
-    k, m = damper.matrices()
-    scale = 1.0 / np.sqrt(np.diag(m))
-    eig = np.linalg.eigvalsh(scale[:, None] * k * scale[None, :])
-    return tuple(float(math.sqrt(max(lam, 0.0)) / (2 * math.pi)) for lam in np.sort(eig))
+    if slip.field is None:
+        place = ""
+    elif "." in slip.field:
+        place = f"{where(slip.field)} = {show_value(slip.value)}: "
+    else:
+        place = f"[{slip.field}]"
+        if tuning and slip.field == "damper":
+            place += " (free parameters at their initial values or midpoints)"
+        place += ": "
+    return RailtuneWarning(f"{source}: {place}{slip}", field=slip.field, value=slip.value)
 
 
-def damper_warnings(problem: Problem) -> list[str]:
-    """Return one line per implausible damper of ``problem`` (its ``[damper]``, as used).
+def problem_warnings(problem: Problem) -> list[RailtuneWarning]:
+    """Return each unit slip of ``problem``, its message naming the file and the key.
 
     On a tuning file the damper has its free parameters at their ``initial``
-    values or midpoints, and the ``[reference_damper]`` is checked too.
+    values or midpoints (the message says so), and the ``[reference_damper]`` is
+    checked too.
     """
-    dampers: list[tuple[str, object]] = [("[damper]", problem.track.damper)]
-    if problem.tuning is not None and problem.tuning.reference is not None:
-        dampers.append(("[reference_damper]", problem.tuning.reference))
-    f = problem.frequency
-    out = []
-    for section, damper in dampers:
-        if not isinstance(damper, Damper):  # none, or a mix built in code: no product
-            continue
-        where = f"{problem.source}: {section}"
-        if problem.tuning is not None and section == "[damper]":
-            where += " (free parameters at their initial values or midpoints)"
-        natural = natural_frequencies(damper)
-        if all(not f[0] <= n <= f[-1] for n in natural):
-            shown = ", ".join(f"{n:.3g} Hz" for n in natural)
-            out.append(f"{where}: the natural frequencies {shown} all lie outside the grid "
-                       f"{f[0]:g}-{f[-1]:g} Hz, so the damper hardly acts there; check the "
-                       f"units (stiffnesses in N/m: 120 MN/m is 120e6)")
-        if damper.total_mass > PLAUSIBLE_DAMPER_MASS_KG:
-            out.append(f"{where}: total mass {damper.total_mass:.4g} kg per bay is implausible "
-                       f"for a rail damper (more than {PLAUSIBLE_DAMPER_MASS_KG:g} kg); check the "
-                       f"units (masses in kg)")
-    return out
+    return [located_warning(slip, problem.source, tuning=problem.tuning is not None)
+            for slip in _raw_warnings(problem) if slip is not None]
+
+
+def warning_lines(problem: Problem) -> list[str]:
+    """Return :func:`problem_warnings` as the lines the command line prints."""
+    return [str(w) for w in problem_warnings(problem)]

@@ -103,7 +103,7 @@ from railtune.analysis.noise.weighting import a_weighting, base_ten_centre
 from railtune.analysis.noise.wheel import WheelTransfer
 from railtune.analysis.results import DecayRateResult
 from railtune.core import backend as bk
-from railtune.core.checks import check_fields, check_quantity, quantity_field
+from railtune.core.checks import check_fields, check_quantity, quantity_field, speed_slips, warn
 from railtune.core.errors import RailtuneError
 from railtune.core.frozen import freeze_arrays
 from railtune.model.case import Case
@@ -207,6 +207,11 @@ class NoiseSpec:
         For an implausible number (through :data:`railtune.core.checks.QUANTITIES`),
         an empty band, or a band whose wavelength at some speed lies outside the
         roughness spectrum (the message names the band and the speed).
+
+    Warns
+    -----
+    RailtuneWarning
+        For a speed below 50 km/h, most likely given in m/s.
     """
 
     speeds: tuple[float, ...]
@@ -233,6 +238,7 @@ class NoiseSpec:
                                 f"km/h, got {self.speeds!r}")
         object.__setattr__(self, "speeds", tuple(
             check_quantity("NoiseSpec", "speeds", v, "train_speed") for v in speeds))
+        warn(speed_slips(self.speeds))  # 22 m/s is 80 km/h
         lo, hi = (check_quantity("NoiseSpec", "band", v, "frequency") for v in self.band)
         if not lo < hi or not third_octave_bands(lo, hi):
             raise RailtuneError(f"NoiseSpec.band = {self.band!r}: must hold at least one "

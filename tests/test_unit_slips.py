@@ -1,0 +1,117 @@
+"""Unit slips (a speed in m/s, a grid in kHz, a damper in g or MN/m), in Python and the CLI."""
+
+import tomllib
+import warnings
+
+import numpy as np
+import pytest
+from test_solve_report import toml_text
+
+import railtune
+from railtune.cli import main
+from railtune.problemfile.builder import build_problem
+
+PAPER_DAMPER = {"m1": 3.65, "m2": 3.514, "k1": 50.63e6, "k2": 5.617e6, "eta1": 0.35,
+                "eta2": 0.25}
+
+
+def _slips(build):
+    """Return the RailtuneWarning messages ``build()`` emits (every other warning an error)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        build()
+    assert all(issubclass(w.category, railtune.RailtuneWarning) for w in caught), \
+        [str(w.message) for w in caught]
+    return [str(w.message) for w in caught]
+
+
+def _track(**damper):
+    rail = railtune.Rail(**railtune.RAIL_PRESETS["49E1"])
+    support = railtune.Support(pad_stiffness=120e6, pad_loss_factor=0.3, sleeper_mass=131.0,
+                               ballast_stiffness=60e6, ballast_loss_factor=0.6)
+    return railtune.Track(rail=rail, support=support, spacing=0.595, sleepers=30,
+                          damper=railtune.TwoMassDamper(**{**PAPER_DAMPER, **damper}))
+
+
+def _case(frequency, **damper):
+    track = _track(**damper)
+    return railtune.Case(track=track, force_x=track.centre_mid_bay,
+                         response_x=(track.centre_mid_bay,), frequency=frequency)
+
+
+def _noise_file(problems_dir, **noise):
+    data = tomllib.loads((problems_dir / "paper-d595-noise.toml").read_text())
+    data["support"]["sleepers"] = 40
+    data["noise"].update(noise)
+    return data
+
+
+def test_a_railtune_warning_is_a_user_warning_with_its_field():
+    assert issubclass(railtune.RailtuneWarning, UserWarning)
+    slip = railtune.RailtuneWarning("m/s?", field="noise.speed", value=22)
+    assert (slip.field, slip.value) == ("noise.speed", 22)
+
+
+def test_a_damper_in_grams_warns_in_python_where_it_is_built():
+    with pytest.warns(railtune.RailtuneWarning, match=r"total mass 3654 kg per bay is "
+                      r"implausible .* check the units \(masses in kg\)") as caught:
+        railtune.TwoMassDamper(**{**PAPER_DAMPER, "m1": 3650.0})
+    assert caught[0].filename == __file__  # the line that built it, not railtune's
+    assert _slips(lambda: railtune.TwoMassDamper(**PAPER_DAMPER)) == []
+
+
+def test_stiffnesses_in_mn_per_m_warn_when_the_case_is_built():
+    f = np.linspace(50.0, 2000.0, 20)
+    (slip,) = _slips(lambda: _case(f, k1=120.0, k2=120.0))
+    assert "all lie outside the grid 50-2000 Hz" in slip and "120 MN/m is 120e6" in slip
+    assert _slips(lambda: _case(f)) == []
+
+
+def test_a_grid_in_khz_blames_the_grid_not_the_stiffness():
+    (slip,) = _slips(lambda: _case(np.linspace(0.05, 5.0, 20)))
+    assert slip.startswith("the frequency grid ends at 5 Hz, below 50 Hz")
+    assert "given in kHz" in slip and "stiffness" not in slip
+
+
+def test_a_speed_in_m_per_s_warns_naming_the_unit():
+    slips = _slips(lambda: railtune.NoiseSpec(speeds=(22.0, 33.0, 44.0), band=(125.0, 1600.0)))
+    assert slips == [f"a train speed of {v:g} km/h: rolling noise is rarely assessed below "
+                     f"50 km/h; was it given in m/s? (speeds in km/h: {v:g} m/s is "
+                     f"{3.6 * v:g} km/h)" for v in (22, 33, 44)]
+    assert _slips(lambda: railtune.NoiseSpec(speeds=(50.0, 80.0), band=(125.0, 1600.0))) == []
+
+
+def test_a_problem_file_warns_once_naming_the_file_and_key(problems_dir):
+    data = _noise_file(problems_dir, speed=33.0, band=[125.0, 1600.0])
+    assert _slips(lambda: build_problem(data, "n.toml")) == [
+        "n.toml: [noise] speed = 33.0: a train speed of 33 km/h: rolling noise is rarely assessed "
+        "below 50 km/h; was it given in m/s? (speeds in km/h: 33 m/s is 118.8 km/h)"]
+    data = tomllib.loads((problems_dir / "paper-d595-damped.toml").read_text())
+    data["frequencies"].update(min=0.05, max=5.0, count=20)
+    (slip,) = _slips(lambda: build_problem(data, "khz.toml"))
+    assert slip.startswith("khz.toml: [frequencies] max = 5.0: the frequency grid ends at 5 Hz")
+
+
+def test_a_slip_that_makes_the_file_fail_is_said_with_the_error(problems_dir, tmp_path, capsys):
+    path = tmp_path / "ms.toml"  # at 22 km/h the 2000 Hz band's wavelength is too short
+    path.write_text(toml_text(_noise_file(problems_dir, speed=22.0)))
+    assert main(["noise", str(path)]) == 2
+    warning, error = capsys.readouterr().err.splitlines()
+    assert warning.startswith(f"railtune: warning: {path}: [noise] speed = 22.0: a train speed "
+                              f"of 22 km/h") and "given in m/s" in warning
+    assert error.startswith("railtune: error: ")
+
+
+def test_the_command_line_prints_each_slip_once(problems_dir, tmp_path, capsys):
+    data = tomllib.loads((problems_dir / "paper-d595-damped.toml").read_text())
+    data["support"]["sleepers"] = 30
+    data["frequencies"].update(min=0.05, max=5.0, count=20)
+    path = tmp_path / "khz.toml"
+    path.write_text(toml_text(data))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", railtune.RailtuneWarning)  # none escapes as a warning
+        assert main(["receptance", str(path)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"railtune: warning: {path}: [frequencies] max = 5.0: the frequency grid ends "
+                   f"at 5 Hz, below 50 Hz, where a track is hardly assessed; were the "
+                   f"frequencies given in kHz? (frequencies in Hz: 5 kHz is 5000)"]
