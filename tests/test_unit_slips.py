@@ -41,7 +41,7 @@ def _case(frequency, **damper):
 
 def _noise_file(problems_dir, **noise):
     data = tomllib.loads((problems_dir / "paper-d595-noise.toml").read_text())
-    data["support"]["sleepers"] = 40
+    data["frequencies"]["count"] = 120
     data["noise"].update(noise)
     return data
 
@@ -115,3 +115,30 @@ def test_the_command_line_prints_each_slip_once(problems_dir, tmp_path, capsys):
     assert err == [f"railtune: warning: {path}: [frequencies] max = 5.0: the frequency grid ends "
                    f"at 5 Hz, below 50 Hz, where a track is hardly assessed; were the "
                    f"frequencies given in kHz? (frequencies in Hz: 5 kHz is 5000)"]
+
+
+@pytest.mark.parametrize("speed", [*np.geomspace(1.0, 600.0, 40), 145.0, 160.0])
+def test_the_default_band_works_at_every_speed_the_schema_accepts(speed):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", railtune.RailtuneWarning)  # below 50 km/h: m/s?
+        spec = railtune.NoiseSpec(speeds=(float(speed),))
+    assert spec.bands and all(spec.roughness.covers(lam) for lam in spec.wavelengths(speed))
+    if 57.0 <= speed <= 140.0:  # the whole default: 100-5000 Hz, and no note
+        assert spec.band == (100.0, 5000.0) and spec.band_note == ""
+    else:
+        assert spec.band_note.startswith(f"bands {spec.band[0]:g}-{spec.band[1]:g} Hz, chosen "
+                                         f"from the speed")
+
+
+def test_the_noise_command_says_the_band_it_chose_from_the_speed(problems_dir, tmp_path,
+                                                                 capsys):
+    data = _noise_file(problems_dir, speed=[80.0, 160.0])
+    del data["noise"]["band"]
+    path = tmp_path / "fast.toml"
+    path.write_text(toml_text(data))
+    assert main(["noise", str(path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "bands 125-5000 Hz" in out[0]
+    assert out[1] == ("bands 125-5000 Hz, chosen from the speed: the default 100-5000 Hz holds "
+                      "wavelengths the roughness 'iso3095-limit' does not cover at 80, 160 km/h")
+    assert railtune.NoiseSpec(speeds=(160.0,), band=(125.0, 5000.0)).band_note == ""

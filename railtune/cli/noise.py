@@ -25,7 +25,8 @@ def run(args: argparse.Namespace) -> CommandResult:
     what = "the rail" if result.sources == ("rail",) else f"the {', '.join(result.sources)}"
     lines = [f"{problem.name}: rolling noise of {what}, bands {result.band[0]:g}-"
              f"{result.band[-1]:g} Hz, roughness {spec.roughness.name}, contact at x0 = "
-             f"{problem.force_x:.4f} m", *result.summary().splitlines()]
+             f"{problem.force_x:.4f} m", *([spec.band_note] if spec.band_note else []),
+             *result.summary().splitlines()]
     outputs = (*file_output(args.out, result.to_csv),
                *plot_output(args.plot, lambda: result.plot(title=problem.name)))
     return CommandResult(tuple(lines), outputs, warnings)

@@ -111,6 +111,7 @@ from railtune.model.support import Support
 
 __all__ = [
     "C_AIR",
+    "DEFAULT_BAND",
     "RADIATING_LENGTH_DB",
     "RHO_AIR",
     "SOURCES",
@@ -152,6 +153,10 @@ rate ``Delta`` in dB/m, twice the EN 15461 decay length (both directions from th
 KMH = 3.6
 """km/h per m/s."""
 
+DEFAULT_BAND = (100.0, 5000.0)
+"""The nominal band centres summed unless a band is given, Hz, narrowed to the speeds
+(:attr:`NoiseSpec.band`)."""
+
 SOURCES = ("rail", "sleeper", "wheel")
 """The rolling-noise sources, in the order they are reported."""
 
@@ -183,8 +188,13 @@ class NoiseSpec:
         Share (0 to 1) of the total A-weighted rolling-noise power that the rail
         radiates, to turn the rail's change into the total change
         (:func:`total_change`); None: not given.  Refused with a ``wheel``.
-    band : (float, float)
-        Range of the nominal band centres summed, Hz (default 100 to 5000).
+    band : (float, float) or None
+        Range of the nominal band centres summed, Hz.  None (the default) is
+        :data:`DEFAULT_BAND`, 100 to 5000 Hz, narrowed to the bands whose wavelength
+        the roughness spectrum covers at every speed (above some 140 km/h the 100 Hz
+        band's exceeds the EN ISO 3095 limit's 0.4 m; below some 60 km/h the 5000 Hz
+        band's falls under its 3.15 mm), so that the default works at any one speed;
+        :attr:`band_note` says so.  The field then holds the bands chosen.
     sleeper_area : float or None
         The sleepers' radiating area per support ``S_s``, m^2 (half a mono-block
         sleeper's top face, about 1.25 m by 0.25 m); None: no sleeper source.
@@ -221,12 +231,15 @@ class NoiseSpec:
     contact_stiffness: float = quantity_field("contact_stiffness", default=1.2e9)
     radiation_ratio: RadiationRatio = field(default_factory=CylinderRadiation)
     rail_share: float | None = quantity_field("share", default=None)
-    band: tuple[float, float] = (100.0, 5000.0)
+    # None is chosen from the speeds when built: once built, the field always holds a pair
+    band: tuple[float, float] = None  # type: ignore[assignment]
     sleeper_area: float | None = quantity_field("sleeper_area", default=None)
     sleeper_radiation_ratio: RadiationRatio | None = None
     sleeper_width: float = quantity_field("sleeper_dimension", default=0.25)
     wheel: WheelTransfer | None = None
     sources: tuple[str, ...] | None = None
+    band_note: str = field(init=False, default="", repr=False, compare=False)
+    """How the default band was narrowed to the speeds ("" for a band given, or not narrowed)."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -239,16 +252,18 @@ class NoiseSpec:
         object.__setattr__(self, "speeds", tuple(
             check_quantity("NoiseSpec", "speeds", v, "train_speed") for v in speeds))
         warn(speed_slips(self.speeds))  # 22 m/s is 80 km/h
-        lo, hi = (check_quantity("NoiseSpec", "band", v, "frequency") for v in self.band)
-        if not lo < hi or not third_octave_bands(lo, hi):
-            raise RailtuneError(f"NoiseSpec.band = {self.band!r}: must hold at least one "
-                                f"one-third-octave band centre, low < high, Hz")
-        object.__setattr__(self, "band", (lo, hi))
         for name, kind in (("roughness", RoughnessSpectrum), ("contact_filter", ContactFilter),
                            ("radiation_ratio", RadiationRatio)):
             if not isinstance(getattr(self, name), kind):
                 raise RailtuneError(f"NoiseSpec.{name} must be a {kind.__name__}, got "
                                     f"{getattr(self, name)!r}")
+        if self.band is None:
+            self._default_band()
+        lo, hi = (check_quantity("NoiseSpec", "band", v, "frequency") for v in self.band)
+        if not lo <= hi or not third_octave_bands(lo, hi):  # lo == hi: that one band
+            raise RailtuneError(f"NoiseSpec.band = {self.band!r}: must hold at least one "
+                                f"one-third-octave band centre, low <= high, Hz")
+        object.__setattr__(self, "band", (lo, hi))
         self._check_roughness_covers()
         self._check_sources()
 
@@ -322,6 +337,34 @@ class NoiseSpec:
     def wavelengths(self, speed_kmh: float) -> np.ndarray:
         """Return ``lambda_i = v / f_i``, m, of the bands at ``speed_kmh``."""
         return speed_kmh / KMH / np.array([base_ten_centre(b) for b in self.bands])
+
+    def _default_band(self) -> None:
+        """Set :attr:`band` to :data:`DEFAULT_BAND`'s bands the roughness covers at every speed.
+
+        The bands covered at one speed are contiguous, so are those covered at all of
+        them.  At a speed so low that none of the default is covered (a few km/h), the
+        bands are those covered below it.  None covered at all (speeds too far apart
+        for one spectrum): the default is kept, and :meth:`_check_roughness_covers`
+        refuses it naming the band and the speed.
+        """
+        def covered(band: Band) -> bool:
+            return all(self.roughness.covers(v / KMH / base_ten_centre(band))
+                       for v in self.speeds)
+
+        every = third_octave_bands(*DEFAULT_BAND)
+        chosen = [b for b in every if covered(b)]
+        if not chosen:
+            chosen = [b for b in third_octave_bands(1.0, DEFAULT_BAND[0]) if covered(b)]
+        if not chosen or len(chosen) == len(every):
+            object.__setattr__(self, "band", DEFAULT_BAND)
+            return
+        lo, hi = chosen[0].nominal, chosen[-1].nominal
+        object.__setattr__(self, "band", (lo, hi))
+        speeds = ", ".join(f"{v:g}" for v in self.speeds)
+        object.__setattr__(self, "band_note", (
+            f"bands {lo:g}-{hi:g} Hz, chosen from the speed: the default "
+            f"{DEFAULT_BAND[0]:g}-{DEFAULT_BAND[1]:g} Hz holds wavelengths the roughness "
+            f"{self.roughness.name!r} does not cover at {speeds} km/h"))
 
     def _check_roughness_covers(self) -> None:
         """Refuse a band whose wavelength at some speed the roughness spectrum lacks."""
