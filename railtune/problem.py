@@ -51,8 +51,9 @@ class Problem:
     Warns
     -----
     RailtuneWarning
-        For a reference damper whose natural frequencies all miss the grid (the
-        case warns about its own damper and grid, the noise spec about its speeds).
+        For a damper or reference damper whose natural frequencies all miss the
+        grid, most likely stiffnesses in MN/m (the damper warns about its mass, the
+        case about its grid, the noise spec about its speeds).
     """
 
     name: str
@@ -64,10 +65,12 @@ class Problem:
     calibration: CalibrationSpec | None = None
 
     def __post_init__(self) -> None:
-        # the case checks its damper against the grid; the reference damper is the problem's
-        reference = self.tuning.reference if self.tuning is not None else None
-        if isinstance(reference, Damper):
-            warn([damper_grid_slip(reference, self.frequency, field="reference_damper")])
+        dampers = [("damper", self.track.damper)]
+        if self.tuning is not None:
+            dampers.append(("reference_damper", self.tuning.reference))
+        if self.frequency.size:  # a mix built in code has no blocked-rail matrices
+            warn([damper_grid_slip(damper, self.frequency, field=field)
+                  for field, damper in dampers if isinstance(damper, Damper)])
 
     @property
     def track(self) -> Track:

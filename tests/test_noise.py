@@ -96,13 +96,13 @@ def test_iso3095_limit_is_the_transcribed_table_and_interpolates_in_log_waveleng
 
 
 def test_a_wavelength_outside_the_spectrum_names_the_band_and_the_speed():
-    with pytest.raises(railtune.RailtuneError) as info:
-        NoiseSpec(speeds=(80.0, 160.0))  # 100 Hz at 160 km/h: 0.444 m > 0.4 m
+    with pytest.raises(railtune.RailtuneError) as info:  # a band given (the default narrows)
+        NoiseSpec(speeds=(80.0, 160.0), band=(100.0, 5000.0))  # 100 Hz at 160 km/h: 0.444 m
     text = str(info.value)
     assert "160 km/h" in text and "100 Hz band" in text and "0.4444 m" in text
     assert "narrow band to [125, 5000] Hz" in text and "\n" not in text
     with pytest.raises(railtune.RailtuneError, match=r"at 40 km/h the 4000 Hz band sees 0\.002791"):
-        NoiseSpec(speeds=(40.0,))  # too short for the 3.15 mm end
+        NoiseSpec(speeds=(40.0,), band=(100.0, 5000.0))  # too short for the 3.15 mm end
     NoiseSpec(speeds=(80.0, 160.0), band=(125.0, 5000.0))  # covered
 
 

@@ -60,11 +60,14 @@ def test_a_damper_in_grams_warns_in_python_where_it_is_built():
     assert _slips(lambda: railtune.TwoMassDamper(**PAPER_DAMPER)) == []
 
 
-def test_stiffnesses_in_mn_per_m_warn_when_the_case_is_built():
+def test_stiffnesses_in_mn_per_m_warn_when_the_problem_is_built():
     f = np.linspace(50.0, 2000.0, 20)
-    (slip,) = _slips(lambda: _case(f, k1=120.0, k2=120.0))
+    slipped, plausible = _case(f, k1=120.0, k2=120.0), _case(f)
+    (slip,) = _slips(lambda: railtune.Problem(name="units", case=slipped))
     assert "all lie outside the grid 50-2000 Hz" in slip and "120 MN/m is 120e6" in slip
-    assert _slips(lambda: _case(f)) == []
+    assert _slips(lambda: railtune.Problem(name="plausible", case=plausible)) == []
+    # a case on an objective band the damper misses (as a solve restricts it) is no slip
+    assert _slips(lambda: _case(np.linspace(1500.0, 2000.0, 5))) == []
 
 
 def test_a_grid_in_khz_blames_the_grid_not_the_stiffness():

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.core.checks import damper_grid_slip, grid_slip, warn
+from railtune.core.checks import grid_slip, warn
 from railtune.core.frozen import read_only
-from railtune.model.dampers.base import Damper
 from railtune.model.track import DynamicStiffness, Track
 
 __all__ = ["Case"]
@@ -37,8 +36,9 @@ class Case:
     Warns
     -----
     RailtuneWarning
-        For a grid that ends below 50 Hz (likely given in kHz) and for a damper
-        whose natural frequencies all miss the grid (likely stiffnesses in MN/m).
+        For a grid that ends below 50 Hz (likely given in kHz).  Whether the damper
+        acts on the grid is the problem's to say (:class:`railtune.problem.Problem`):
+        a solve restricts the case to an objective band the damper may well miss.
     """
 
     track: Track
@@ -51,13 +51,8 @@ class Case:
         object.__setattr__(self, "frequency", read_only(self.frequency, dtype=float))
         object.__setattr__(self, "response_x", tuple(float(x) for x in self.response_x))
         object.__setattr__(self, "force_x", float(self.force_x))
-        if self.frequency.size == 0:
-            return
-        damper = self.track.damper
-        slips = [grid_slip(self.frequency)]
-        if isinstance(damper, Damper):  # a mix built in code has no blocked-rail matrices
-            slips.append(damper_grid_slip(damper, self.frequency))
-        warn(slips)
+        if self.frequency.size:
+            warn([grid_slip(self.frequency)])
 
     def with_damper(self, damper: DynamicStiffness | None) -> Case:
         """Return the same case with ``damper`` (None: the bare track) at every mid-bay."""
