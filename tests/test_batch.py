@@ -380,3 +380,36 @@ def test_a_problem_file_given_twice_is_refused_before_any_solve(batch_dir, tmp_p
         (line,) = capsys.readouterr().err.strip().splitlines()
         assert f"{one} is given twice" in line and "give each problem file once" in line
         assert not out.exists()
+
+
+def test_an_interrupt_swallowed_by_a_finaliser_is_not_reported(monkeypatch):
+    """A repeated Ctrl-C in a finaliser is dropped, not printed as "Exception ignored".
+
+    Other unraisable errors still go to the hook that was there before, which is restored.
+    """
+    import gc
+    import sys
+
+    from railtune import batch
+
+    reported = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda u: reported.append(u.exc_value))
+    before = sys.unraisablehook
+
+    class Finalised:
+        def __init__(self, error):
+            self.error = error
+
+        def __del__(self):
+            raise self.error
+
+    def work(run):
+        Finalised(KeyboardInterrupt())  # what a repeat landing in a finaliser looks like
+        gc.collect()
+        Finalised(RuntimeError("a real finaliser bug"))
+        gc.collect()
+        return "record", None
+
+    assert batch._run_here(work, None) == ("record", None)
+    assert [type(e) for e in reported] == [RuntimeError]
+    assert sys.unraisablehook is before
