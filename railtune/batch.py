@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from railtune.core.errors import ConvergenceWarning, RailtuneError
+from railtune.core.errors import ConvergenceWarning, RailtuneError, RailtuneWarning
 from railtune.core.files import write_bytes_atomic, write_text_atomic
 from railtune.core.records import OMIT_EMPTY, Record
 from railtune.objectives import OBJECTIVES
@@ -265,7 +265,8 @@ def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | No
     ------
     RailtuneError
         For a path that does not exist, a folder without problem files, an
-        unknown objective kind, or two files with the same name.
+        unknown objective kind, a file given twice (itself or through its folder),
+        or two files with the same name.
     """
     for name in objectives or ():
         if name not in OBJECTIVES:
@@ -284,8 +285,13 @@ def plan_runs(paths: Iterable[str | os.PathLike], objectives: Sequence[str] | No
         else:
             raise RailtuneError(f"{path}: no such problem file or folder")
     stems: dict[str, Path] = {}
+    seen: dict[Path, Path] = {}
     runs = []
     for path in files:
+        if path.resolve() in seen:  # the same problem solved twice would only cost time
+            raise RailtuneError(f"{path} is given twice (also as {seen[path.resolve()]}); "
+                                f"give each problem file once")
+        seen[path.resolve()] = path
         if path.stem in stems and stems[path.stem] != path:
             raise RailtuneError(f"{path} and {stems[path.stem]} would write the same result "
                                 f"file; rename one")
@@ -332,7 +338,9 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[RunRecord, bytes | None]:
     name = Path(run.path).stem
     noise = result = png = error = None
     try:
-        problem = load_problem(run.path)
+        with warnings.catch_warnings():  # a worker's stderr is no place for them
+            warnings.simplefilter("ignore", RailtuneWarning)
+            problem = load_problem(run.path)
         name = problem.name
         spec = problem.tuning.noise if problem.tuning is not None else None
         if spec is not None:  # the solve record does not say what its noise metrics cover
@@ -345,6 +353,7 @@ def _solve_run(run: Run, *, draw: bool) -> tuple[RunRecord, bytes | None]:
             objective = make_objective(run.objective, problem.tuning.objective.band)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
+            warnings.simplefilter("ignore", RailtuneWarning)
             result = solve(problem, objective)
     except RailtuneError as exc:
         error = str(exc)

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from railtune.analysis.noise.model import NoiseSpec
+from railtune.core.checks import damper_grid_slip, warn
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
 from railtune.model.track import Track
@@ -47,6 +48,13 @@ class Problem:
         The measurements and the support parameters to fit to them
         (:func:`railtune.calibrate`).  The case's support holds the parameters'
         initial values (or midpoints) until then.
+
+    Warns
+    -----
+    RailtuneWarning
+        For a damper or reference damper whose natural frequencies all miss the
+        grid, most likely stiffnesses in MN/m (the damper warns about its mass, the
+        case about its grid, the noise spec about its speeds).
     """
 
     name: str
@@ -56,6 +64,14 @@ class Problem:
     tuning: TuningSpec | None = None
     noise: NoiseSpec | None = None
     calibration: CalibrationSpec | None = None
+
+    def __post_init__(self) -> None:
+        dampers = [("damper", self.track.damper)]
+        if self.tuning is not None:
+            dampers.append(("reference_damper", self.tuning.reference))
+        if self.frequency.size:  # a mix built in code has no blocked-rail matrices
+            warn([damper_grid_slip(damper, self.frequency, field=field)
+                  for field, damper in dampers if isinstance(damper, Damper)])
 
     @property
     def track(self) -> Track:

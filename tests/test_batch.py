@@ -372,6 +372,16 @@ def test_an_interrupted_dask_batch_leaves_nothing_queued_on_the_cluster(batch_di
     assert len(list((tmp_path / "out").glob("*.json"))) == 1
 
 
+def test_a_problem_file_given_twice_is_refused_before_any_solve(batch_dir, tmp_path, capsys):
+    one = batch_dir / "tune-d595-band-level.toml"
+    out = tmp_path / "o"
+    for twice in ([one, one], [batch_dir, one]):
+        assert main(["batch", *map(str, twice), "--out", str(out)]) == 2
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert f"{one} is given twice" in line and "give each problem file once" in line
+        assert not out.exists()
+
+
 def test_an_interrupt_swallowed_by_a_finaliser_is_not_reported(monkeypatch):
     """A repeated Ctrl-C in a finaliser is dropped, not printed as "Exception ignored".
 

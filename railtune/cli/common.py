@@ -6,20 +6,21 @@ import argparse
 import contextlib
 import itertools
 import os
+import warnings
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railtune.cli.result import Output
-from railtune.core.errors import RailtuneError
+from railtune.core.errors import RailtuneError, RailtuneWarning
 from railtune.core.files import save_figure_atomic
 
 if TYPE_CHECKING:
     from railtune.optim.variables import DesignVariable
     from railtune.problem import Problem
 
-__all__ = ["AT_CHOICES", "PLOT_FORMATS", "at_ranges", "check_outputs", "damper_lines",
-           "file_output", "load", "load_at", "plot_output", "warned"]
+__all__ = ["AT_CHOICES", "OUTPUT_FORMATS", "PLOT_FORMATS", "at_ranges", "check_outputs",
+           "damper_lines", "file_output", "load", "load_at", "plot_output", "warned"]
 
 PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff",
                 ".webp")
@@ -28,17 +29,33 @@ PLOT_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", 
 _OUTPUT_EXAMPLES = {"--out": "result.csv", "--plot": "plot.png", "--json": "fit.json",
                     "--out-problem": "tuned.toml"}
 
+OUTPUT_FORMATS = {
+    ("receptance", "--out"): (".csv",),
+    ("decay-rate", "--out"): (".csv",),
+    ("noise", "--out"): (".csv",),
+    ("bloch", "--out"): (".csv",),
+    ("solve", "--out"): (".json",),
+    ("solve", "--out-problem"): (".toml",),
+    ("calibrate", "--out"): (".toml",),
+    ("calibrate", "--json"): (".json",),
+}
+"""The suffixes each command's ``--out`` and ``--json`` may have, by the format they write:
+a table in CSV, a result in JSON, a problem file in TOML (``--plot`` takes :data:`PLOT_FORMATS`)."""
+
 
 def load(path: str) -> tuple[Problem, tuple[str, ...]]:
-    """Return the problem file's problem and a warning for each implausible damper.
+    """Return the problem file's problem and a warning line for each unit slip.
 
-    The computation still runs; the warnings are the command's to print.
+    The computation still runs; the warnings are the command's to print, once: the
+    :class:`~railtune.core.errors.RailtuneWarning` the loading emits is held back.
     """
     from railtune.problemfile.builder import load_problem
-    from railtune.problemfile.plausibility import damper_warnings
+    from railtune.problemfile.plausibility import warning_lines
 
-    problem = load_problem(path)
-    return problem, tuple(damper_warnings(problem))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RailtuneWarning)
+        problem = load_problem(path)
+    return problem, tuple(warning_lines(problem))
 
 
 def load_at(path: str, at: str) -> tuple[Problem, tuple[str, ...], tuple[str, ...]]:
@@ -48,10 +65,12 @@ def load_at(path: str, at: str) -> tuple[Problem, tuple[str, ...], tuple[str, ..
     and the line (none without ranges) is the analysis command's to print.
     """
     from railtune.problemfile.builder import load_problem
-    from railtune.problemfile.plausibility import damper_warnings
+    from railtune.problemfile.plausibility import warning_lines
 
-    problem, used = at_ranges(load_problem(path), at)
-    return problem, tuple(damper_warnings(problem)), used
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RailtuneWarning)
+        problem, used = at_ranges(load_problem(path), at)
+    return problem, tuple(warning_lines(problem)), used
 
 
 @contextlib.contextmanager
@@ -174,7 +193,8 @@ def check_outputs(args: argparse.Namespace) -> None:
 
     An output must name a file (not a folder) in an existing folder that can be
     written; an existing file must be writable; ``--out``, ``--plot``, ``--json``
-    and ``--out-problem`` must differ.  The messages name the path as the user gave it.
+    and ``--out-problem`` must differ, and each must end in a suffix of the format it
+    gets (:data:`OUTPUT_FORMATS`).  The messages name the path as the user gave it.
     ``batch`` and ``report`` check their own outputs, before any work.
     """
     if args.command in ("batch", "report"):
@@ -182,6 +202,9 @@ def check_outputs(args: argparse.Namespace) -> None:
     given = [(o, p) for o, p in (("--out", args.out), ("--plot", args.plot),
                                  ("--json", getattr(args, "json", None)),
                                  ("--out-problem", getattr(args, "out_problem", None))) if p]
+    for (a, first), (b, second) in itertools.combinations(given, 2):
+        if Path(first).resolve() == Path(second).resolve():
+            raise RailtuneError(f"{a} and {b} are the same file {first}; give two names")
     for option, path in given:
         target = Path(path)
         parent = target.parent
@@ -200,6 +223,8 @@ def check_outputs(args: argparse.Namespace) -> None:
         if option == "--plot" and target.suffix.lower() not in PLOT_FORMATS:
             raise RailtuneError(f"--plot {path}: unknown image format; use one of "
                                 f"{', '.join(PLOT_FORMATS)}")
-    for (a, first), (b, second) in itertools.combinations(given, 2):
-        if Path(first).resolve() == Path(second).resolve():
-            raise RailtuneError(f"{a} and {b} are the same file {first}; give two names")
+        allowed = OUTPUT_FORMATS.get((args.command, option))
+        if allowed is not None and target.suffix.lower() not in allowed:
+            raise RailtuneError(f"{option} {path}: {args.command} writes "
+                                f"{allowed[0][1:].upper()} there; give a name ending in "
+                                f"{' or '.join(allowed)}")

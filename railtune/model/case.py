@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railtune.core.checks import grid_slip, warn
 from railtune.core.frozen import read_only
 from railtune.model.track import DynamicStiffness, Track
 
@@ -31,6 +32,13 @@ class Case:
         The keyword that placed the force at the centre of the track, if one
         did: the centre moves with the number of sleepers, which the EN 15461
         "track too short" message needs to know.
+
+    Warns
+    -----
+    RailtuneWarning
+        For a grid that ends below 50 Hz (likely given in kHz).  Whether the damper
+        acts on the grid is the problem's to say (:class:`railtune.problem.Problem`):
+        a solve restricts the case to an objective band the damper may well miss.
     """
 
     track: Track
@@ -43,6 +51,8 @@ class Case:
         object.__setattr__(self, "frequency", read_only(self.frequency, dtype=float))
         object.__setattr__(self, "response_x", tuple(float(x) for x in self.response_x))
         object.__setattr__(self, "force_x", float(self.force_x))
+        if self.frequency.size:
+            warn([grid_slip(self.frequency)])
 
     def with_damper(self, damper: DynamicStiffness | None) -> Case:
         """Return the same case with ``damper`` (None: the bare track) at every mid-bay."""
