@@ -145,3 +145,13 @@ def test_the_noise_command_says_the_band_it_chose_from_the_speed(problems_dir, t
     assert out[1] == ("bands 125-5000 Hz, chosen from the speed: the default 100-5000 Hz holds "
                       "wavelengths the roughness 'iso3095-limit' does not cover at 80, 160 km/h")
     assert railtune.NoiseSpec(speeds=(160.0,), band=(125.0, 5000.0)).band_note == ""
+
+
+def test_an_objective_band_beyond_the_grid_is_said_once_with_what_is_optimised(problems_dir):
+    data = tomllib.loads((problems_dir / "tuning" / "tune-d595-band-level.toml").read_text())
+    assert _slips(lambda: build_problem(data, "t.toml")) == []  # band = grid: nothing to say
+    data["objective"]["band"] = [50.0, 3000.0]
+    assert _slips(lambda: build_problem(data, "t.toml")) == [
+        "t.toml: [objective] band = [50.0, 3000.0]: the objective band 50-3000 Hz reaches beyond "
+        "the frequency grid 100-2000 Hz: only 100-2000 Hz is optimised; widen the grid or narrow "
+        "the band"]

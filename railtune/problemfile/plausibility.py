@@ -12,6 +12,8 @@ runs, and the command line prints each warning on one line.
 
 from __future__ import annotations
 
+import numpy as np
+
 from railtune.core.checks import (
     blocked_natural_frequencies,
     damper_grid_slip,
@@ -24,7 +26,8 @@ from railtune.model.dampers import Damper
 from railtune.problem import Problem
 from railtune.problemfile.errors import show_value, where
 
-__all__ = ["located_warning", "natural_frequencies", "problem_warnings", "warning_lines"]
+__all__ = ["located_warning", "natural_frequencies", "objective_band_slips", "problem_warnings",
+           "warning_lines"]
 
 natural_frequencies = blocked_natural_frequencies
 """The damper's blocked-rail natural frequencies, Hz, ascending, without SciPy."""
@@ -42,6 +45,34 @@ def _raw_warnings(problem: Problem) -> list[RailtuneWarning | None]:
             slips += [damper_grid_slip(damper, f, field), damper_mass_slip(damper, field)]
     if problem.noise is not None:
         slips += speed_slips(problem.noise.speeds)
+    if problem.tuning is not None:
+        slips += objective_band_slips(problem.tuning.objective.leaves, f)
+    return slips
+
+
+def objective_band_slips(objectives: tuple, frequency: np.ndarray) -> list[RailtuneWarning]:
+    """Return a warning for each objective band that reaches beyond the frequency grid.
+
+    The objective reads only the grid's lines, so such a band is optimised over less
+    than it says; the solve runs, and the warning says over what.  (A one-third-octave
+    band whose edges pass the grid's ends is not warned about: most shipped tuning files
+    have a 100-2000 Hz grid for a 100-2000 Hz band objective, whose end bands span
+    89-112 Hz and 1782-2245 Hz.)
+    """
+    lo_f, hi_f = float(frequency[0]), float(frequency[-1])
+    slips, seen = [], set()
+    for objective in objectives:
+        band = (float(objective.band[0]), float(objective.band[1]))
+        if band in seen:
+            continue
+        seen.add(band)
+        lo, hi = band
+        if lo < lo_f * (1 - 1e-9) or hi > hi_f * (1 + 1e-9):
+            slips.append(RailtuneWarning(
+                f"the objective band {lo:g}-{hi:g} Hz reaches beyond the frequency grid "
+                f"{lo_f:g}-{hi_f:g} Hz: only {max(lo, lo_f):g}-{min(hi, hi_f):g} Hz is "
+                f"optimised; widen the grid or narrow the band",
+                field="objective.band", value=[lo, hi]))
     return slips
 
 
