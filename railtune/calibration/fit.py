@@ -57,9 +57,9 @@ from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
 from railtune.optim.ipopt import IpoptRun, run_ipopt
 from railtune.optim.status import SUCCESS, Status
-from railtune.optim.variables import DesignVariable, latin_hypercube
+from railtune.optim.variables import DesignVariable, at_bound, latin_hypercube
 
-__all__ = ["AT_BOUND_RTOL", "CALIBRATION_TOL", "IDENTIFIABILITY_SCATTER_DB", "RANK_RTOL",
+__all__ = ["CALIBRATION_TOL", "IDENTIFIABILITY_SCATTER_DB", "RANK_RTOL",
            "CalibrationSpec", "Fit", "FitOptions", "fit"]
 
 IDENTIFIABILITY_SCATTER_DB = 0.5
@@ -78,10 +78,6 @@ this component (its row's norm; 1 for a parameter the data do not depend on at a
 _LARGEST_EXPONENT = 700.0
 """The widest log-scale interval, ``x exp(+-700)``: just below the largest float's ``ln``,
 so that an interval a poorly determined parameter would stretch beyond it stays finite."""
-
-AT_BOUND_RTOL = 1e-3
-"""How close to a bound a fitted parameter counts as on it, as for a tuned design variable:
-0.1 % of the bound for a log-scaled parameter, 0.1 % of the range for a linear one."""
 
 _M = TypeVar("_M", bound=Measurement)
 
@@ -230,7 +226,7 @@ class Fit:
         The parameters the data cannot pin down, each with the reason.
     at_bound : dict of str to str
         The parameters that ended on a bound of their range, each with ``"lower"``
-        or ``"upper"`` (within :data:`AT_BOUND_RTOL`): the data want a value
+        or ``"upper"`` (:func:`railtune.optim.variables.at_bound`): the data want a value
         outside the range given.
     rms_db : dict of str to float
         Unweighted rms residual per kind of measurement, dB.
@@ -445,7 +441,7 @@ def _summarise(spec: CalibrationSpec, residuals: _Residuals, status: Status, z: 
         status=status, values=values, standard_error=standard_error, interval=interval,
         correlation=correlation, not_identifiable=not_identifiable, rms_db=rms,
         measurements=dict(spec.measurements), fitted=residuals.model(z), iterations=iterations,
-        starts=starts, seconds=seconds, at_bound=_at_bound(params, values))
+        starts=starts, seconds=seconds, at_bound=at_bound(params, values))
 
 
 def _interval(x: float, sigma: float, v: DesignVariable) -> tuple[float, float]:
@@ -485,14 +481,3 @@ def _null_space(jac: np.ndarray) -> tuple[int, dict[int, tuple[int, ...]]]:
                                 if j != i and np.any(share[i] & share[j])) for i in inside}
 
 
-def _at_bound(params: tuple[DesignVariable, ...], values: Mapping[str, float]) \
-        -> dict[str, str]:
-    """Return the parameters within :data:`AT_BOUND_RTOL` of a bound, with the side."""
-    out = {}
-    for v in params:
-        for side, bound in (("lower", v.lower), ("upper", v.upper)):
-            scale = abs(bound) if v.log else v.upper - v.lower
-            if abs(values[v.name] - bound) <= AT_BOUND_RTOL * scale:
-                out[v.name] = side
-                break
-    return out

@@ -9,6 +9,7 @@ parameters through the same map.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,7 +17,11 @@ import numpy as np
 
 from railtune.core import backend as bk
 
-__all__ = ["DesignVariable", "latin_hypercube"]
+__all__ = ["AT_BOUND_RTOL", "DesignVariable", "at_bound", "latin_hypercube"]
+
+AT_BOUND_RTOL = 1e-3
+"""How close to a bound a solved variable counts as on it: 0.1 % of the bound for a
+log-scaled variable, 0.1 % of the range for a linear one (tuned designs and fitted tracks)."""
 
 
 @dataclass(frozen=True)
@@ -67,3 +72,18 @@ def latin_hypercube(n: int, count: int, seed: int = 0) -> np.ndarray:
     for j in range(n):
         cut[:, j] = cut[rng.permutation(count), j]
     return cut
+
+
+def at_bound(variables: Iterable[DesignVariable], values: Mapping[str, float]) -> dict[str, str]:
+    """Return the variables whose value lies within :data:`AT_BOUND_RTOL` of a bound.
+
+    Maps each such variable's name to ``"lower"`` or ``"upper"``; empty when none is.
+    """
+    out = {}
+    for v in variables:
+        for side, bound in (("lower", v.lower), ("upper", v.upper)):
+            scale = abs(bound) if v.log else v.upper - v.lower
+            if abs(values[v.name] - bound) <= AT_BOUND_RTOL * scale:
+                out[v.name] = side
+                break
+    return out

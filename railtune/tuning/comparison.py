@@ -28,13 +28,13 @@ from railtune.core.records import NOT_RECORDED, OMIT_EMPTY
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
 from railtune.objectives import OBJECTIVES
+from railtune.optim.variables import at_bound as variables_at_bound
 from railtune.tuning.spec import TuningSpec
 
 if TYPE_CHECKING:  # the noise model loads with the first noise metric only
     from railtune.analysis.noise import NoiseResult
 
 __all__ = [
-    "AT_BOUND_RTOL",
     "DESIGNS",
     "NOISE_CHANGE",
     "BandComparison",
@@ -60,12 +60,6 @@ rail."""
 DESIGNS = ("bare", "reference", "start", "tuned")
 """The designs of a comparison, in the order they are shown (``reference`` only with
 a reference damper)."""
-
-AT_BOUND_RTOL = 1e-3
-"""How close to a bound a tuned variable counts as on it: 0.1 % of the bound for a
-log-scaled variable (masses, stiffnesses), 0.1 % of the range for a linear one
-(loss factors)."""
-
 
 @dataclass(frozen=True, kw_only=True)
 class MetricRecord:
@@ -204,20 +198,11 @@ def _source_level_a(result: NoiseResult, source: str) -> np.ndarray:
 
 
 def at_bound(spec: TuningSpec, damper: Damper) -> dict[str, str]:
-    """Return the design variables of ``damper`` within :data:`AT_BOUND_RTOL` of a bound.
+    """Return the design variables of ``damper`` on a bound, as :func:`variables_at_bound`.
 
     Maps each such variable to ``"lower"`` or ``"upper"``; empty when none is.
     """
-    out = {}
-    values = damper.values()
-    for v in spec.variables:
-        value = values[v.name]
-        for side, bound in (("lower", v.lower), ("upper", v.upper)):
-            scale = abs(bound) if v.log else v.upper - v.lower
-            if abs(value - bound) <= AT_BOUND_RTOL * scale:
-                out[v.name] = side
-                break
-    return out
+    return variables_at_bound(spec.variables, damper.values())
 
 
 @dataclass(frozen=True, kw_only=True)
