@@ -9,9 +9,10 @@ from test_solve_report import toml_text
 
 import railtune
 from railtune.cli import main
+from railtune.core.checks import blocked_natural_frequencies
 from railtune.problemfile import builder
 from railtune.problemfile.builder import build_problem
-from railtune.problemfile.plausibility import natural_frequencies, warning_lines
+from railtune.problemfile.plausibility import warning_lines
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -125,10 +126,11 @@ def _damped(problems_dir, **damper):
 def test_numpy_natural_frequencies_equal_the_dampers_own(problems_dir):
     for name in ("paper-d595-damped.toml", "uic60-d600-one-mass.toml"):
         damper = railtune.load_problem(problems_dir / name).track.damper
-        assert natural_frequencies(damper) == pytest.approx(damper.natural_frequencies(),
+        assert blocked_natural_frequencies(damper) == pytest.approx(damper.natural_frequencies(),
                                                             rel=1e-12)
     three = railtune.load_problem(problems_dir / "tuning" / "tune-three-mass.toml").track.damper
-    assert natural_frequencies(three) == pytest.approx(three.natural_frequencies(), rel=1e-12)
+    assert blocked_natural_frequencies(three) == pytest.approx(three.natural_frequencies(),
+                                                               rel=1e-12)
 
 
 def test_a_stiffness_meant_in_mn_per_m_warns_and_still_runs(problems_dir, tmp_path, capsys):

@@ -155,15 +155,15 @@ def _range_values(variables: tuple[DesignVariable, ...], units: Mapping[str, str
 
 def damper_lines(problem: Problem) -> list[str]:
     """Return what ``receptance`` prints of the damper: its values, its natural frequencies."""
+    from railtune.core.checks import blocked_natural_frequencies
     from railtune.model.dampers import Damper
-    from railtune.problemfile.plausibility import natural_frequencies
     from railtune.tuning.summary import damper_line
 
     damper = problem.track.damper
     if not isinstance(damper, Damper):  # none (a problem file's damper is a Damper)
         return []
     return [f"damper: {damper_line(damper)}; natural frequencies (blocked rail) "
-            + ", ".join(f"{f:.1f} Hz" for f in natural_frequencies(damper))]
+            + ", ".join(f"{f:.1f} Hz" for f in blocked_natural_frequencies(damper))]
 
 
 def file_output(path: str | None, write: Callable[[str], object]) -> tuple[Output, ...]:

@@ -13,9 +13,9 @@ __all__ = ["run"]
 def run(args: argparse.Namespace) -> CommandResult:
     """Compute the receptance, with the bare track's beside it when there is a damper."""
     from railtune.analysis.compute import ppr_frequency, receptance
+    from railtune.core.checks import blocked_natural_frequencies
     from railtune.model.dampers import Damper
     from railtune.problemfile.errors import in_file
-    from railtune.problemfile.plausibility import natural_frequencies
 
     problem, warnings, used = load_at(args.problem, args.at)
     track = problem.track
@@ -34,7 +34,8 @@ def run(args: argparse.Namespace) -> CommandResult:
         *used,
         *result.summary(bare=bare if damped else None, ppr_hz=ppr).splitlines(),
     ]
-    natural = natural_frequencies(track.damper) if isinstance(track.damper, Damper) else None
+    natural = (blocked_natural_frequencies(track.damper) if isinstance(track.damper, Damper)
+               else None)
     outputs = (*file_output(args.out, result.to_csv),
                *plot_output(args.plot, lambda: result.plot(
                    bare=bare if damped else None, ppr_hz=ppr, natural_hz=natural,

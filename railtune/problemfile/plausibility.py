@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from railtune.core.checks import (
-    blocked_natural_frequencies,
     damper_grid_slip,
     damper_mass_slip,
     grid_slip,
@@ -26,12 +25,8 @@ from railtune.model.dampers import Damper
 from railtune.problem import Problem
 from railtune.problemfile.errors import show_value, where
 
-__all__ = ["located_warning", "natural_frequencies", "objective_band_slips", "problem_warnings",
+__all__ = ["located_warning", "objective_band_slips", "problem_warnings",
            "warning_lines"]
-
-natural_frequencies = blocked_natural_frequencies
-"""The damper's blocked-rail natural frequencies, Hz, ascending, without SciPy."""
-
 
 def _raw_warnings(problem: Problem) -> list[RailtuneWarning | None]:
     """Return the unit slips of ``problem``'s grid, dampers and speeds (None: no slip)."""
