@@ -21,7 +21,8 @@ import numpy as np
 from railtune.core.errors import RailtuneError
 from railtune.derivatives.jet import Jet
 from railtune.engine import scattering
-from railtune.engine.wave import wave_receptance
+from railtune.engine.freewaves import FreeWaves
+from railtune.engine.wave import line_chunks, wave_receptance
 from railtune.model.track import DAMPER, SLEEPER, Track
 
 __all__ = ["ReceptanceJets", "infinite_squarings", "receptance_sensitivity"]
@@ -117,15 +118,22 @@ class ReceptanceJets:
         if last is not None and all(np.array_equal(a, b)
                                     for a, b in zip(last[0], stiffness, strict=True)):
             return last[1], last[2]
-        springs: list[np.ndarray | Jet | None] = list(self._stiffness)
-        for seed, (kind, k) in enumerate(zip(self.seeded, stiffness, strict=True)):
-            springs[kind] = Jet.seeded(k, seed, len(self.seeded))
-        cols = wave_receptance(self._waves, self._x, self._kind, springs, self.force_x,
-                               self.response_x, self._cell)
-        shape = (self.n_frequency,)
-        alpha = np.stack([np.broadcast_to(_value(c), shape) for c in cols], axis=-1)
-        deriv = np.stack([np.broadcast_to(_deriv(c), (len(self.seeded), *shape)) for c in cols],
-                         axis=-1)
+        n_seed = len(self.seeded)
+        alpha = np.empty((self.n_frequency, self.response_x.size), dtype=complex)
+        deriv = np.empty((n_seed, self.n_frequency, self.response_x.size), dtype=complex)
+        # line by line alike: runs of at most LINES_PER_RUN lines bound the jets' memory
+        for part in line_chunks(self.n_frequency):
+            springs: list[np.ndarray | Jet | None] = [None if k is None else k[part]
+                                                      for k in self._stiffness]
+            for seed, (kind, k) in enumerate(zip(self.seeded, stiffness, strict=True)):
+                springs[kind] = Jet.seeded(k[part], seed, n_seed)
+            waves = FreeWaves(k=self._waves.k[part], a=self._waves.a[part])
+            cols = wave_receptance(waves, self._x, self._kind, springs, self.force_x,
+                                   self.response_x, self._cell)
+            shape = (part.stop - part.start,)
+            for j, c in enumerate(cols):
+                alpha[part, j] = np.broadcast_to(_value(c), shape)
+                deriv[:, part, j] = np.broadcast_to(_deriv(c), (n_seed, *shape))
         self.engine_runs += 1
         self._last = (stiffness, alpha, deriv)
         return alpha, deriv

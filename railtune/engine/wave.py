@@ -37,7 +37,22 @@ import numpy as np
 from railtune.engine import scattering
 from railtune.engine.freewaves import FreeWaves
 
-__all__ = ["wave_receptance"]
+__all__ = ["LINES_PER_RUN", "line_chunks", "wave_receptance"]
+
+LINES_PER_RUN = 4096
+"""The most frequency lines one engine run carries where memory matters (the tuning's runs).
+
+A run holds a few complex numbers per line, spring event and response point
+(more on jets); lines are independent, so runs of at most this many lines give
+the same numbers as one run and bound what a run holds however fine the grid.
+At this size numpy's per-call overhead is already negligible.
+"""
+
+
+def line_chunks(n_lines: int, size: int = LINES_PER_RUN) -> list[slice]:
+    """Return consecutive slices of at most ``size`` of ``n_lines`` lines (one for none)."""
+    size = max(int(size), 1)
+    return [slice(i, min(i + size, n_lines)) for i in range(0, max(n_lines, 1), size)]
 
 _RESPONSE = -1  # event kind of a response point (a spring of zero stiffness)
 

@@ -3,7 +3,9 @@
 The engine works line by line (every frequency line is computed with the same
 array operations, independently of the others), so the receptances of several
 dampers come from *one* run over their lines laid end to end, each copy of the
-lines carrying its own damper's k_d.  At the relaxation's sizes that run costs
+lines carrying its own damper's k_d (cut into runs of a bounded number of lines,
+:data:`~railtune.engine.wave.LINES_PER_RUN`, so that a fine grid does not multiply
+the memory of a run).  At the relaxation's sizes that run costs
 what two or three single runs do (numpy's per-call overhead, not the
 arithmetic, dominates a run of a few hundred lines), and its numbers are those
 of the single runs to the last bit.
@@ -18,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from railtune.core.errors import RailtuneError
+from railtune.engine.wave import line_chunks
 from railtune.objectives import BandPower, Objective
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
@@ -71,9 +74,12 @@ def stiffness_table(dampers: list, frequency: np.ndarray) -> np.ndarray:
 
 
 def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
-    """Return :meth:`TuningSpec.merit` of each of ``dampers``, one engine run per scenario.
+    """Return :meth:`TuningSpec.merit` of each of ``dampers``, stacked engine runs per scenario.
 
-    The same numbers as calling ``spec.merit`` on each damper in turn.
+    The dampers' lines are laid end to end and run in pieces of at most
+    :data:`~railtune.engine.wave.LINES_PER_RUN` lines, so the memory of a run does
+    not grow with the number of dampers or lines; the same numbers as calling
+    ``spec.merit`` on each damper in turn.
     """
     if not dampers:
         return np.zeros(0)
@@ -83,10 +89,13 @@ def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
         case = scenario.case
         f = case.frequency[objective.lines(case.frequency)]
         stacked = np.tile(f, len(dampers))
-        damper = StackedStiffness(stacked, np.concatenate([d.dynamic_stiffness(f)
-                                                           for d in dampers]))
-        track = dataclasses.replace(case.track, damper=damper)
-        alpha = track.receptance(stacked, case.force_x, objective.response_points(case))
+        kd = np.concatenate([d.dynamic_stiffness(f) for d in dampers])
+        points = objective.response_points(case)
+        alpha = np.empty((stacked.size, points.size), dtype=complex)
+        for part in line_chunks(stacked.size):  # bounded runs, the same numbers
+            track = dataclasses.replace(case.track,
+                                        damper=StackedStiffness(stacked[part], kd[part]))
+            alpha[part] = track.receptance(stacked[part], case.force_x, points)
         alpha = alpha.reshape(len(dampers), f.size, -1)
         values.append([objective.value(BandPower.of(f, a, case.track.spacing, scenario.noise))
                        for a in alpha])

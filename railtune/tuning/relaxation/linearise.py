@@ -57,16 +57,28 @@ class Linearisation:
         """k_d at the linearisation point, N/m, per line."""
         return self.kappa @ self.weights
 
-    @cached_property
+    @property
     def a(self) -> np.ndarray:
-        """``A = (d alpha / d k_d) kappa / scale``, (n_lines n_points, n_grid), per kg."""
-        return ((self.deriv[:, :, None] * self.kappa[:, None, :])
-                .reshape(-1, self.weights.size) / self.scale)
+        """``A = (d alpha / d k_d) kappa / scale``, (n_lines n_points, n_grid), per kg.
+
+        Built on each access, (n_lines n_points n_grid) complex numbers: the
+        models take the rows they need (:meth:`a_rows`) and never this whole matrix,
+        whose size is that of the receptance times the grid's.
+        """
+        return self.a_rows(np.arange(self.alpha.size))
+
+    def a_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Return the rows ``rows`` of :attr:`a` (line-major), (rows.size, n_grid), per kg."""
+        line, point = np.divmod(np.asarray(rows), self.alpha.shape[1])
+        return self.deriv[line, point][:, None] * self.kappa[line] / self.scale
 
     @cached_property
     def b(self) -> np.ndarray:
-        """``b = alpha / scale - A w_0``, (n_lines n_points,), dimensionless."""
-        return self.alpha.reshape(-1) / self.scale - self.a @ self.weights
+        """``b = alpha / scale - A w_0``, (n_lines n_points,), dimensionless.
+
+        ``A w_0`` is ``(d alpha / d k_d) k_d(w_0) / scale``: ``A`` is not formed.
+        """
+        return ((self.alpha - self.deriv * self.stiffness[:, None]) / self.scale).reshape(-1)
 
     def receptance(self, stiffness: np.ndarray) -> np.ndarray:
         """Return the linearised receptance (m/N) for damper stiffness ``stiffness`` (N/m).
@@ -83,7 +95,7 @@ class Linearisation:
 
     def line_magnitudes(self, w: np.ndarray) -> np.ndarray:
         """Return ``max_point |b + A w|`` per line: the largest scaled receptance at ``w``."""
-        return np.max(np.abs(self.b + self.a @ w).reshape(self.alpha.shape), axis=1)
+        return np.max(np.abs(self.receptance(self.kappa @ w)), axis=1) / self.scale
 
     # -- building blocks of the objectives' convex surrogates ------------------------------
 
@@ -92,7 +104,8 @@ class Linearisation:
 
         ``w`` is a cvxpy variable (or a numeric vector) of grid weights, kg.
         """
-        return np.real(self.a) @ w + np.real(self.b), np.imag(self.a) @ w + np.imag(self.b)
+        a = self.a
+        return np.real(a) @ w + np.real(self.b), np.imag(a) @ w + np.imag(self.b)
 
     def rows_at(self, lines: np.ndarray) -> np.ndarray:
         """Return the rows of ``a`` (line-major) of the lines ``lines`` at every point."""
@@ -114,7 +127,7 @@ class Linearisation:
         """
         n_points = self.alpha.shape[1]
         if n_points == 1:  # one row per line: nothing to combine
-            block = np.hstack([self.a[rows], self.b[rows, None]]) * np.sqrt(weights)[:, None]
+            block = np.hstack([self.a_rows(rows), self.b[rows, None]]) * np.sqrt(weights)[:, None]
             return triangular_factor(np.vstack([np.real(block), np.imag(block)]))
         line, point = np.divmod(rows, n_points)
         lines, which = np.unique(line, return_inverse=True)

@@ -174,7 +174,7 @@ class DecayTangent(Surrogate):
         for g, e in zip(groups, energy0, strict=True):
             force = g * n_points
             c = np.conj(lin.alpha[g, 0] / scale)
-            slope.append(2 * np.real(c @ lin.a[force]) / (g.size * e[0]))
+            slope.append(2 * np.real(c @ lin.a_rows(force)) / (g.size * e[0]))
             const.append(2 * np.real(c @ lin.b[force]) / (g.size * e[0]) - 1)
         tangent = np.array(slope) @ w + np.array(const)
         length = cp.Variable(len(groups))  # S_b / S_0 >= (sum_n dx_n E_n / S_0) / tangent
