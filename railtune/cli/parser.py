@@ -141,6 +141,11 @@ def build_parser() -> argparse.ArgumentParser:
                            "the reference, the start and the tuned design"),
     )
     solve.add_argument(
+        "--memory-limit", type=float, metavar="GB",
+        help="refuse the solve, before it starts, if its estimated peak memory exceeds GB "
+             "(1e9 bytes); default the file's [solver] memory_limit, else half the machine's "
+             "physical memory")
+    solve.add_argument(
         "--out-problem", metavar="tuned.toml",
         help="write the tuned problem file: the input with every range replaced by its "
              "tuned value, without [objective], [constraints], [solver], [[scenarios]] and "

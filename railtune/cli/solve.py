@@ -26,7 +26,7 @@ def run(args: argparse.Namespace) -> CommandResult:
     problem, notes = load(args.problem)
     with warned(notes), in_file(problem.source), warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)  # said below, on stderr
-        result = solve(problem)
+        result = solve(problem, memory_limit=getattr(args, "memory_limit", None))
     outputs = (*file_output(args.out, result.to_json),
                *file_output(getattr(args, "out_problem", None),
                             lambda path: _write_tuned(problem, result, path)),

@@ -134,6 +134,8 @@ QUANTITIES: Mapping[str, Quantity] = MappingProxyType({
     "share": Quantity("", False, (0.0, 1.0), "a fraction of the whole"),
     # not physical, but a number a file gives: IPOPT judges what it can reach
     "tolerance": Quantity("", True, (0.0, math.inf)),
+    # a memory size in GB (1e9 bytes): 1 MB to 1 PB
+    "memory": Quantity("GB", True, (1e-3, 1e6), "a memory size in GB (1e9 bytes)"),
 })
 """Every physical quantity railtune accepts, by name: the one plausibility table.
 

@@ -39,7 +39,7 @@ from railtune.engine.freewaves import FreeWaves
 
 __all__ = ["LINES_PER_RUN", "line_chunks", "wave_receptance"]
 
-LINES_PER_RUN = 4096
+LINES_PER_RUN = 2048
 """The most frequency lines one engine run carries where memory matters (the tuning's runs).
 
 A run holds a few complex numbers per line, spring event and response point

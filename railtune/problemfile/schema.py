@@ -438,6 +438,10 @@ _SECTIONS = (
         Key.field(SolverOptions, "epigraph_lines", "choice", choices=SolverOptions.EPIGRAPH_LINES,
                   description="the lines the peak's epigraph bounds in the NLP: a working set "
                               "grown until no line is violated, or all of them"),
+        Key.field(SolverOptions, "memory_limit",
+                  description="the most memory the solve may need (default: half the "
+                              "machine's); a solve estimated to need more is refused before "
+                              "it starts"),
     ), required=False, tuning=True, description="how the NLP is started and solved"),
 )
 

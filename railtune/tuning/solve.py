@@ -36,6 +36,7 @@ from railtune.tuning.comparison import (
     compare,
     metrics,
 )
+from railtune.tuning.memory import check_memory
 from railtune.tuning.nlp import NlpRun, TuningNlp, form_of
 from railtune.tuning.nlp.working_set import violated_lines, working_lines
 from railtune.tuning.records import (
@@ -429,7 +430,8 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     return out
 
 
-def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = None) -> SolveResult:
+def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = None, *,
+          memory_limit: float | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
     A peak objective is solved on a working set of lines grown until no line
@@ -444,6 +446,11 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
         Replaces the file's objective, e.g. a weighted sum of objective kinds
         (``1.0 * objective("band-level", band) + 0.5 * objective("decay-rate",
         band)``); the problem itself is not changed.
+    memory_limit : float, optional
+        The most memory the solve may need, GB; None: the problem's ``[solver]
+        memory_limit``, or half the machine's physical memory.  A solve whose
+        estimated peak (:func:`railtune.tuning.memory.estimate_solve_bytes`)
+        exceeds it is refused before anything is computed.
 
     Returns
     -------
@@ -454,7 +461,8 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
     Raises
     ------
     RailtuneError
-        If the problem has nothing to tune, or its track is still to be calibrated.
+        If the problem has nothing to tune, its track is still to be calibrated, or
+        the solve would need more memory than the limit.
     """
     if getattr(problem, "calibration", None) is not None:
         raise RailtuneError(
@@ -470,6 +478,7 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
         raise RailtuneError(
             f"{problem.source}: nothing to tune: give some damper parameters as ranges "
             f"(min and max in the parameter's SI unit) and an objective")
+    check_memory(spec, memory_limit, problem.source)
     clock = time.perf_counter()
     starts, relaxation, note = _starts(spec)
     relaxation_seconds = time.perf_counter() - clock

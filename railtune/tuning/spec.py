@@ -122,6 +122,11 @@ class SolverOptions:
         every line; from the same start both reach the same optimum on the
         shipped peak problems, though on a problem with several local optima
         their different paths may end at different ones.
+    memory_limit : float or None
+        The most memory the solve may need, GB (1e9 bytes): a solve whose
+        estimated peak (:func:`railtune.tuning.memory.estimate_solve_bytes`)
+        exceeds it is refused before it starts.  None (default): half of the
+        machine's physical memory.
 
     Raises
     ------
@@ -142,6 +147,7 @@ class SolverOptions:
     starts: int = 6
     ipopt: dict = field(default_factory=dict)
     epigraph_lines: str = "working-set"
+    memory_limit: float | None = quantity_field("memory", default=None)
 
     def __post_init__(self) -> None:
         for name, choices in (("start", self.STARTS), ("epigraph_lines", self.EPIGRAPH_LINES)):

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from railtune.core.errors import RailtuneError
-from railtune.engine.wave import line_chunks
+from railtune.engine.wave import LINES_PER_RUN, line_chunks
 from railtune.objectives import BandPower, Objective
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
@@ -88,17 +88,21 @@ def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
     for scenario in spec.scenarios:
         case = scenario.case
         f = case.frequency[objective.lines(case.frequency)]
-        stacked = np.tile(f, len(dampers))
-        kd = np.concatenate([d.dynamic_stiffness(f) for d in dampers])
         points = objective.response_points(case)
-        alpha = np.empty((stacked.size, points.size), dtype=complex)
-        for part in line_chunks(stacked.size):  # bounded runs, the same numbers
-            track = dataclasses.replace(case.track,
-                                        damper=StackedStiffness(stacked[part], kd[part]))
-            alpha[part] = track.receptance(stacked[part], case.force_x, points)
-        alpha = alpha.reshape(len(dampers), f.size, -1)
-        values.append([objective.value(BandPower.of(f, a, case.track.spacing, scenario.noise))
-                       for a in alpha])
+        per_run = max(1, LINES_PER_RUN // f.size)  # dampers whose lines share a run
+        scores = []
+        for i in range(0, len(dampers), per_run):  # only this group's receptances are held
+            group = dampers[i:i + per_run]
+            stacked = np.tile(f, len(group))
+            kd = np.concatenate([d.dynamic_stiffness(f) for d in group])
+            alpha = np.empty((stacked.size, points.size), dtype=complex)
+            for part in line_chunks(stacked.size):  # bounded runs, the same numbers
+                track = dataclasses.replace(case.track,
+                                            damper=StackedStiffness(stacked[part], kd[part]))
+                alpha[part] = track.receptance(stacked[part], case.force_x, points)
+            scores += [objective.value(BandPower.of(f, a, case.track.spacing, scenario.noise))
+                       for a in alpha.reshape(len(group), f.size, -1)]
+        values.append(scores)
     return np.array([objective.merit(objective.aggregate(list(v), spec.aggregate))
                      for v in zip(*values, strict=True)])
 
@@ -115,12 +119,12 @@ def linear_merits(spec: TuningSpec, lins: list[Linearisation], dampers: list,
         return np.zeros(0)
     values = []
     for lin in lins:
-        stiffness = stiffness_table(dampers, lin.frequency)
         size = max(1, chunk // lin.alpha.size)
         values.append(np.concatenate([
-            batch_values(objective, BandPower.of(lin.frequency,
-                                                 lin.receptance(stiffness[i:i + size]),
-                                                 lin.spacing, lin.noise))
+            batch_values(objective, BandPower.of(
+                lin.frequency,
+                lin.receptance(stiffness_table(dampers[i:i + size], lin.frequency)),
+                lin.spacing, lin.noise))
             for i in range(0, len(dampers), size)]))
     return np.array([objective.merit(objective.aggregate(list(v), spec.aggregate))
                      for v in zip(*values, strict=True)])

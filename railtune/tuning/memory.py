@@ -1,0 +1,110 @@
+"""The peak memory of a solve, estimated before it starts, and the limit it must stay under.
+
+A solve holds, per scenario and per objective it reads, a few arrays of the objective's
+frequency lines at its response points: the linearised receptance and its derivative in
+the relaxation, the NLP callback's receptance, Jacobian blocks and CasADi's work vectors
+of the objective, and the comparison's metrics at the tuned design.  Everything else (the
+engine's runs, the relaxation's candidates) is evaluated in pieces of a bounded number of
+lines (:data:`railtune.engine.wave.LINES_PER_RUN`), so the peak is, to within a few per
+cent above a few thousand lines,
+
+``BASE_BYTES + sum over scenarios and objectives of lines (LINE_BYTES + POINT_BYTES points)``
+
+with no term in the number of design variables: the relaxation works on its grid of
+absorbers whatever the damper, and the NLP's Jacobian blocks are per line, not per variable.
+The constants are measured (``python -m benchmarks.bench_memory``, maximum resident set of a
+``railtune solve`` process): :data:`LINE_BYTES` and :data:`POINT_BYTES` from the slopes of the
+band-level solve (one scenario, one response point) and the noise solve (three scenarios, 29
+EN 15461 positions) on ``problems/tuning`` with 1 000 to 20 000 lines, rounded up.
+"""
+
+from __future__ import annotations
+
+import os
+
+from railtune.core.checks import QUANTITIES
+from railtune.core.errors import RailtuneError
+from railtune.tuning.spec import TuningSpec
+
+__all__ = ["BASE_BYTES", "LINE_BYTES", "POINT_BYTES", "check_memory", "default_memory_limit",
+           "estimate_solve_bytes", "peak_bytes"]
+
+BASE_BYTES = 250e6
+"""Bytes of a solve process before its lines count: the libraries and a small problem."""
+
+LINE_BYTES = 10e3
+"""Bytes per objective line and scenario, whatever the number of response points."""
+
+POINT_BYTES = 0.3e3
+"""Bytes per objective line, scenario and response point."""
+
+GB = 1e9
+"""Bytes in a GB, the unit of the memory limit."""
+
+
+def peak_bytes(lines: int, points: int) -> float:
+    """Return the bytes one scenario's objective adds to the peak: ``lines`` at ``points``."""
+    return lines * (LINE_BYTES + POINT_BYTES * points)
+
+
+def estimate_solve_bytes(spec: TuningSpec) -> float:
+    """Return the estimated peak memory of solving ``spec``, bytes (see the module docstring).
+
+    Per scenario and per objective the criterion reads (the terms of a weighted sum each
+    count), its lines on the scenario's grid and its response points.
+    """
+    total = BASE_BYTES
+    for scenario in spec.scenarios:
+        case = scenario.case
+        for leaf in spec.objective.leaves:
+            total += peak_bytes(leaf.lines(case.frequency).size,
+                                leaf.response_points(case).size)
+    return total
+
+
+def default_memory_limit() -> float:
+    """Return half of this machine's physical memory, GB (a shared machine's fair share)."""
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2 / GB
+
+
+def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "") -> float:
+    """Refuse a solve whose estimated peak exceeds the memory limit; return the estimate, bytes.
+
+    Parameters
+    ----------
+    spec : TuningSpec
+        The tuning problem.
+    limit : float, optional
+        The memory limit, GB, given by the caller; None: the spec's
+        ``solver.memory_limit``, or where that is None too, :func:`default_memory_limit`.
+    source : str
+        Where the problem came from, to name in a refusal of the caller's ``limit``
+        (a refusal of the spec's names its field, ``solver.memory_limit``).
+
+    Raises
+    ------
+    RailtuneError
+        If the estimate exceeds the limit (one line: the estimate, the limit and what
+        to do), or if ``limit`` is not a plausible memory size.
+    """
+    if limit is not None:
+        reason = QUANTITIES["memory"].refusal(limit)
+        if reason is not None:
+            raise RailtuneError(f"memory_limit = {limit!r}: {reason}")
+        gb, whose = float(limit), "the memory limit given"
+    elif spec.solver.memory_limit is not None:
+        gb, whose = float(spec.solver.memory_limit), "the memory limit"
+    else:
+        gb, whose = default_memory_limit(), "half this machine's memory"
+    estimate = estimate_solve_bytes(spec)
+    if estimate <= gb * GB:
+        return estimate
+    lines = sum(leaf.lines(s.case.frequency).size for s in spec.scenarios
+                for leaf in spec.objective.leaves)
+    message = (f"the solve would need about {estimate / GB:.3g} GB ({lines} objective lines "
+               f"in all over {len(spec.scenarios)} scenario(s)), more than {whose}, "
+               f"{gb:.3g} GB: use fewer frequency lines (a coarser grid) or fewer scenarios, "
+               f"or raise the limit ([solver] memory_limit, GB)")
+    if limit is not None:
+        raise RailtuneError(f"{source}: {message}" if source else message)
+    raise RailtuneError(message, field="solver.memory_limit", value=gb)
