@@ -49,9 +49,12 @@ At this size numpy's per-call overhead is already negligible.
 """
 
 
-def line_chunks(n_lines: int, size: int = LINES_PER_RUN) -> list[slice]:
-    """Return consecutive slices of at most ``size`` of ``n_lines`` lines (one for none)."""
-    size = max(int(size), 1)
+def line_chunks(n_lines: int, size: int | None = None) -> list[slice]:
+    """Return consecutive slices of at most ``size`` of ``n_lines`` lines (one for none).
+
+    ``size`` defaults to :data:`LINES_PER_RUN` (read at the call).
+    """
+    size = max(int(LINES_PER_RUN if size is None else size), 1)
     return [slice(i, min(i + size, n_lines)) for i in range(0, max(n_lines, 1), size)]
 
 _RESPONSE = -1  # event kind of a response point (a spring of zero stiffness)

@@ -18,7 +18,8 @@ from railtune.core.checks import check_fields, quantity_field
 from railtune.core.errors import RailtuneError
 from railtune.engine import scattering
 from railtune.engine.dense import dense_receptance
-from railtune.engine.wave import Cell, wave_receptance
+from railtune.engine.freewaves import FreeWaves
+from railtune.engine.wave import Cell, line_chunks, wave_receptance
 from railtune.model.rail import Rail
 from railtune.model.support import Support
 
@@ -235,9 +236,15 @@ class Track:
         waves = self.rail.free_waves(frequency)
         points = np.append(response, force_x)
         x, kind, stiffness = self.springs(frequency, (points.min(), points.max()))
-        if method == "wave":
-            cols = wave_receptance(waves, x, kind, stiffness, force_x, response, self.cell)
-            return np.stack(cols, axis=-1)
+        if method == "wave":  # in runs of a bounded number of lines: the same numbers
+            out = np.empty((frequency.size, response.size), dtype=complex)
+            for part in line_chunks(frequency.size):
+                cols = wave_receptance(FreeWaves(k=waves.k[part], a=waves.a[part]), x, kind,
+                                       [np.broadcast_to(k, frequency.shape)[part]
+                                        for k in stiffness], force_x, response, self.cell)
+                out[part] = np.stack([np.broadcast_to(c, (part.stop - part.start,))
+                                      for c in cols], axis=-1)
+            return out
         if method == "dense":
             if self.infinite:
                 raise RailtuneError("the dense eq-(35) method needs a finite number of sleepers")

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from railtune.core.errors import RailtuneError
-from railtune.engine.wave import LINES_PER_RUN, line_chunks
+from railtune.engine import wave
 from railtune.objectives import BandPower, Objective
 from railtune.tuning.relaxation.linearise import Linearisation
 from railtune.tuning.spec import TuningSpec
@@ -76,10 +76,11 @@ def stiffness_table(dampers: list, frequency: np.ndarray) -> np.ndarray:
 def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
     """Return :meth:`TuningSpec.merit` of each of ``dampers``, stacked engine runs per scenario.
 
-    The dampers' lines are laid end to end and run in pieces of at most
-    :data:`~railtune.engine.wave.LINES_PER_RUN` lines, so the memory of a run does
-    not grow with the number of dampers or lines; the same numbers as calling
-    ``spec.merit`` on each damper in turn.
+    The lines of a group of dampers, about :data:`~railtune.engine.wave.LINES_PER_RUN`
+    of them, are laid end to end in one engine call (which runs them in pieces of at
+    most that many), so that only one group's receptances are held, however many
+    dampers and lines there are; the same numbers as calling ``spec.merit`` on each
+    damper in turn.
     """
     if not dampers:
         return np.zeros(0)
@@ -89,17 +90,14 @@ def true_merits(spec: TuningSpec, dampers: list) -> np.ndarray:
         case = scenario.case
         f = case.frequency[objective.lines(case.frequency)]
         points = objective.response_points(case)
-        per_run = max(1, LINES_PER_RUN // f.size)  # dampers whose lines share a run
+        per_run = max(1, wave.LINES_PER_RUN // f.size)  # dampers whose lines share a run
         scores = []
         for i in range(0, len(dampers), per_run):  # only this group's receptances are held
             group = dampers[i:i + per_run]
             stacked = np.tile(f, len(group))
             kd = np.concatenate([d.dynamic_stiffness(f) for d in group])
-            alpha = np.empty((stacked.size, points.size), dtype=complex)
-            for part in line_chunks(stacked.size):  # bounded runs, the same numbers
-                track = dataclasses.replace(case.track,
-                                            damper=StackedStiffness(stacked[part], kd[part]))
-                alpha[part] = track.receptance(stacked[part], case.force_x, points)
+            track = dataclasses.replace(case.track, damper=StackedStiffness(stacked, kd))
+            alpha = track.receptance(stacked, case.force_x, points)  # in bounded runs
             scores += [objective.value(BandPower.of(f, a, case.track.spacing, scenario.noise))
                        for a in alpha.reshape(len(group), f.size, -1)]
         values.append(scores)
