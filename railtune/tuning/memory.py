@@ -5,17 +5,20 @@ frequency lines at its response points: the linearised receptance and its deriva
 the relaxation, the NLP callback's receptance, Jacobian blocks and CasADi's work vectors
 of the objective, and the comparison's metrics at the tuned design.  Everything else (the
 engine's runs, the relaxation's candidates) is evaluated in pieces of a bounded number of
-lines (:data:`railtune.engine.wave.LINES_PER_RUN`), so the peak is, to within a few per
-cent above a few thousand lines,
+lines (:data:`railtune.engine.wave.LINES_PER_RUN`), so the peak grows linearly in the
+lines, and is estimated as
 
 ``BASE_BYTES + sum over scenarios and objectives of lines (LINE_BYTES + POINT_BYTES points)``
 
 with no term in the number of design variables: the relaxation works on its grid of
 absorbers whatever the damper, and the NLP's Jacobian blocks are per line, not per variable.
-The constants are measured (``python -m benchmarks.bench_memory``, maximum resident set of a
-``railtune solve`` process): :data:`LINE_BYTES` and :data:`POINT_BYTES` from the slopes of the
-band-level solve (one scenario, one response point) and the noise solve (three scenarios, 29
-EN 15461 positions) on ``problems/tuning`` with 1 000 to 20 000 lines, rounded up.
+The constants are measured (``python -m benchmarks.bench_memory``, the maximum resident set
+of a ``railtune solve`` process): :data:`LINE_BYTES` and :data:`POINT_BYTES` from the slopes
+between 5 000 and 20 000 grid lines of the band-level solve (``tune-d595-band-level``: one
+scenario, one response point, 3.7 kB per line) and of the noise solve (``tune-d595-noise``:
+three scenarios, the 29 EN 15461 positions, 6.4 kB per objective line and scenario), and
+:data:`BASE_BYTES` from their peaks at 20 000 lines (about 180 MB left over), each rounded
+up by some 10 %, so that the estimate lies above every peak measured from 1 000 lines on.
 """
 
 from __future__ import annotations
@@ -29,13 +32,13 @@ from railtune.tuning.spec import TuningSpec
 __all__ = ["BASE_BYTES", "LINE_BYTES", "POINT_BYTES", "check_memory", "default_memory_limit",
            "estimate_solve_bytes", "peak_bytes"]
 
-BASE_BYTES = 250e6
+BASE_BYTES = 200e6
 """Bytes of a solve process before its lines count: the libraries and a small problem."""
 
-LINE_BYTES = 10e3
+LINE_BYTES = 4e3
 """Bytes per objective line and scenario, whatever the number of response points."""
 
-POINT_BYTES = 0.3e3
+POINT_BYTES = 0.1e3
 """Bytes per objective line, scenario and response point."""
 
 GB = 1e9
