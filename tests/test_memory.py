@@ -21,6 +21,7 @@ from railtune.tuning.relaxation.linearise import linearise
 from railtune.tuning.relaxation.modal import on_grid
 from railtune.tuning.relaxation.surrogates import surrogate_of
 
+
 def _noise_problem(problems_dir, lines: int):
     """Return ``tune-d595-noise`` (three speeds, 29 EN 15461 positions) on ``lines`` lines."""
     path = problems_dir / "tuning" / "tune-d595-noise.toml"

@@ -81,8 +81,8 @@ def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "")
         The memory limit, GB, given by the caller; None: the spec's
         ``solver.memory_limit``, or where that is None too, :func:`default_memory_limit`.
     source : str
-        Where the problem came from, to name in a refusal of the caller's ``limit``
-        (a refusal of the spec's names its field, ``solver.memory_limit``).
+        Where the problem came from, to name in a refusal under the caller's ``limit``
+        or the default (a refusal under the spec's names its field, ``solver.memory_limit``).
 
     Raises
     ------
@@ -108,6 +108,6 @@ def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "")
                f"in all over {len(spec.scenarios)} scenario(s)), more than {whose}, "
                f"{gb:.3g} GB: use fewer frequency lines (a coarser grid) or fewer scenarios, "
                f"or raise the limit ([solver] memory_limit, GB)")
-    if limit is not None:
-        raise RailtuneError(f"{source}: {message}" if source else message)
-    raise RailtuneError(message, field="solver.memory_limit", value=gb)
+    if spec.solver.memory_limit is not None and limit is None:  # the file's key: name it
+        raise RailtuneError(message, field="solver.memory_limit", value=gb)
+    raise RailtuneError(f"{source}: {message}" if source else message)
