@@ -155,8 +155,10 @@ def test_estimate_grows_linearly_with_the_lines(problems_dir):
 def test_default_limit_is_half_the_machine():
     import os
 
+    from railtune.optim.memory import default_memory_limit
+
     total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    assert memory.default_memory_limit() == pytest.approx(total / 2 / 1e9)
+    assert default_memory_limit() == pytest.approx(total / 2 / 1e9)
 
 
 def test_solve_refuses_above_the_limit_in_one_line(problems_dir):
@@ -179,7 +181,8 @@ def test_file_limit_refuses_naming_file_key_and_value(problems_dir, tmp_path):
     with pytest.raises(ProblemFileError) as caught, in_file(problem.source):
         railtune.solve(problem)
     (line,) = str(caught.value).splitlines()
-    assert line.startswith(f"{path}: [solver] memory_limit = 0.05: the solve would need about")
+    assert line.startswith(f"{path}: [solver] memory_limit = 0.05: the solve (")
+    assert "would need about" in line and "more than the memory limit, 0.05 GB" in line
 
 
 @pytest.mark.parametrize("value", ["-1.0", "0", "1e9", '"8 GB"'])
@@ -198,7 +201,7 @@ def test_cli_refuses_with_exit_2_one_line_and_no_output(problems_dir, tmp_path, 
     path = problems_dir / "tuning" / "tune-d595-noise.toml"
     assert main(["solve", str(path), "--out", str(out), "--memory-limit", "0.01"]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
-    assert line.startswith(f"railtune: error: {path}: the solve would need about")
+    assert line.startswith(f"railtune: error: {path}: the solve (") and "would need" in line
     assert "0.01 GB" in line
     assert not out.exists()
 
@@ -229,3 +232,38 @@ def test_memory_benchmark_quick_measures_every_command(tmp_path):
     assert all(r["peak"] > 10e6 for rows in figures.values() for r in rows)
     text = (tmp_path / "memory.md").read_text()
     assert "slope (bytes per line)" in text and "estimate / measured" in text
+
+
+# -- calibrate: the same limit --------------------------------------------------------------------
+
+
+def test_calibrate_refuses_above_the_limit(problems_dir, tmp_path, capsys):
+    import shutil
+
+    folder = problems_dir / "calibration"
+    for name in ("site-a.toml", "site-a-tdr.csv"):
+        shutil.copy(folder / name, tmp_path / name)
+    path = tmp_path / "site-a.toml"
+    out = tmp_path / "fitted.toml"
+    assert main(["calibrate", str(path), "--out", str(out), "--memory-limit", "0.01"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"railtune: error: {path}: the fit (") and "0.01 GB" in line
+    assert not out.exists()
+    path.write_text(path.read_text() + "\n[solver]\nmemory_limit = 0.02\n")
+    with pytest.raises(ProblemFileError) as caught:
+        railtune.calibrate(railtune.load_problem(path))
+    (line,) = str(caught.value).splitlines()
+    assert line.startswith(f"{path}: [solver] memory_limit = 0.02: the fit (")
+
+
+def test_fit_estimate_counts_the_decay_rate_positions():
+    from railtune.calibration.fit import (
+        FIT_BASE_BYTES,
+        FIT_LINE_BYTES,
+        FIT_POINT_BYTES,
+        estimate_fit_bytes,
+    )
+
+    assert estimate_fit_bytes(((1000, 29), (500, 1))) == pytest.approx(
+        FIT_BASE_BYTES + 1000 * (FIT_LINE_BYTES + 29 * FIT_POINT_BYTES)
+        + 500 * (FIT_LINE_BYTES + FIT_POINT_BYTES))

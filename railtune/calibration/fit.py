@@ -53,9 +53,11 @@ from railtune.calibration.measurements import (
 )
 from railtune.calibration.measurements.decay_rate import MeasuredDecayRate
 from railtune.calibration.measurements.receptance import MeasuredReceptance
+from railtune.core.checks import QUANTITIES
 from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
 from railtune.optim.ipopt import IpoptRun, run_ipopt
+from railtune.optim.memory import check_peak
 from railtune.optim.status import SUCCESS, Status
 from railtune.optim.variables import DesignVariable, at_bound, latin_hypercube
 
@@ -102,12 +104,17 @@ class FitOptions:
         IPOPT convergence tolerance (> 0).
     ipopt : dict
         Further IPOPT options, passed through.
+    memory_limit : float or None
+        The most memory the fit may need, GB: a fit whose estimated peak
+        (:func:`estimate_fit_bytes`) exceeds it is refused before IPOPT starts.
+        None (default): half the machine's physical memory.
     """
 
     starts: int = 6
     max_iter: int = 200
     tol: float = CALIBRATION_TOL
     ipopt: dict = dataclasses.field(default_factory=dict)
+    memory_limit: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("starts", "max_iter"):
@@ -118,6 +125,11 @@ class FitOptions:
         if not self.tol > 0:
             raise RailtuneError("the fit's IPOPT tolerance must be > 0", field="solver.tol",
                                 value=self.tol)
+        if self.memory_limit is not None:
+            reason = QUANTITIES["memory"].refusal(self.memory_limit)
+            if reason is not None:
+                raise RailtuneError(f"the fit's memory limit {reason}",
+                                    field="solver.memory_limit", value=self.memory_limit)
 
 
 @dataclass(frozen=True)
@@ -294,6 +306,31 @@ class Fit:
         return self.fitted.get("receptance")
 
 
+FIT_BASE_BYTES = 100e6
+"""Bytes of a fit process before its lines count (measured, see :func:`estimate_fit_bytes`)."""
+
+FIT_LINE_BYTES = 4e3
+"""Bytes per model line of a fit, whatever its number of positions."""
+
+FIT_POINT_BYTES = 0.65e3
+"""Bytes per model line and position of a fit."""
+
+
+def estimate_fit_bytes(samples: tuple[tuple[int, int], ...]) -> float:
+    """Return the estimated peak memory of a fit, bytes, from its model's (lines, positions).
+
+    ``FIT_BASE_BYTES + sum lines (FIT_LINE_BYTES + FIT_POINT_BYTES positions)``: the fit
+    holds the receptance callbacks' arrays and CasADi's graphs of the residuals, their
+    Jacobian and the Gauss-Newton Hessian, per line and position; the engine's runs are
+    in pieces of a bounded number of lines.  Measured (``python -m benchmarks.bench_memory``,
+    the maximum resident set of ``railtune calibrate`` on ``problems/calibration/site-a.toml``:
+    a decay rate at the 29 EN 15461 positions, 1 000 to 20 000 lines): about 21 kB per
+    line, rounded up; its split into lines and positions follows the solve's
+    (:mod:`railtune.tuning.memory`), no receptance measurement having been measured.
+    """
+    return FIT_BASE_BYTES + sum(n * (FIT_LINE_BYTES + FIT_POINT_BYTES * m) for n, m in samples)
+
+
 class _Residuals:
     """The weighted residual vector of the fit as CasADi functions of z, and its parts."""
 
@@ -321,6 +358,7 @@ class _Residuals:
             "nlp_hess_l", [z, ca.MX.sym("p", 0), lam_f, ca.MX.sym("lam_g", 0)],
             [ca.triu(lam_f * (jac.T @ jac))], ["x", "p", "lam_f", "lam_g"],
             ["triu_hess_gamma_x_x"])
+        self.samples = self._model.samples  # what the comparisons evaluate
         self._curves = {kind: ca.Function(kind, [z], [c.curve])
                         for kind, c in comparisons.items()}
 
@@ -330,18 +368,26 @@ class _Residuals:
                 for kind, f in self._curves.items()}
 
 
-def fit(spec: CalibrationSpec, case: Case) -> Fit:
+def fit(spec: CalibrationSpec, case: Case, *, memory_limit: float | None = None) -> Fit:
     """Fit ``spec``'s parameters on ``case`` (module docstring); never raises on non-convergence.
+
+    ``memory_limit`` (GB) replaces the spec's ``solver.memory_limit`` (default: half
+    the machine's memory): a fit whose estimated peak (:func:`estimate_fit_bytes`)
+    exceeds it is refused once its model is built, before IPOPT starts.
 
     Raises
     ------
     RailtuneError
         When the measurements cannot be compared with the model (a measured band
-        without grid lines, a track too short for the EN 15461 positions), or give
-        fewer values than there are parameters to fit.
+        without grid lines, a track too short for the EN 15461 positions), give
+        fewer values than there are parameters to fit, or the fit would need more
+        memory than the limit.
     """
     clock = time.perf_counter()
     residuals = _Residuals(spec, case)
+    check_peak(estimate_fit_bytes(residuals.samples),
+               f"the fit ({sum(n for n, _ in residuals.samples)} model lines)", memory_limit,
+               spec.solver.memory_limit)  # the caller names the file
     n = len(spec.parameters)
     sizes = {kind: size for kind, size in residuals.sizes.items() if spec.weight(kind) > 0}
     count = sum(sizes.values())  # a kind weighing 0 tells the fit nothing

@@ -18,7 +18,7 @@ def run(args: argparse.Namespace) -> CommandResult:
 
     problem = load_problem(args.problem)
     with in_file(problem.source):
-        result = calibrate(problem)
+        result = calibrate(problem, memory_limit=getattr(args, "memory_limit", None))
     spec = problem.calibration
     notes = () if spec is None else tuple(
         n for m in (spec.decay_rate, spec.receptance) if m is not None for n in m.notes)

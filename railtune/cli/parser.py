@@ -23,6 +23,15 @@ def _command(sub: Any, name: str, *, summary: str, description: str, out: tuple[
     return cmd
 
 
+def _memory_limit(command: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--memory-limit GB`` to ``command`` (a solve or a fit)."""
+    command.add_argument(
+        "--memory-limit", type=float, metavar="GB",
+        help=f"refuse the {what}, before it starts, if its estimated peak memory exceeds GB "
+             f"(1e9 bytes); default the file's [solver] memory_limit, else half the "
+             f"machine's physical memory")
+
+
 def _at(cmd: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add ``--at``: the value an analysis takes for each range of a tuning or calibration file."""
     cmd.add_argument(
@@ -140,11 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "with the PPR and the natural frequencies marked, for the bare track, "
                            "the reference, the start and the tuned design"),
     )
-    solve.add_argument(
-        "--memory-limit", type=float, metavar="GB",
-        help="refuse the solve, before it starts, if its estimated peak memory exceeds GB "
-             "(1e9 bytes); default the file's [solver] memory_limit, else half the machine's "
-             "physical memory")
+    _memory_limit(solve, "solve")
     solve.add_argument(
         "--out-problem", metavar="tuned.toml",
         help="write the tuned problem file: the input with every range replaced by its "
@@ -191,6 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "interval_95, identifiable; null standard_error and interval_95 for "
                           "a parameter the data do not see), at_bound, correlation, "
                           "rms_residual_db, solver")
+    _memory_limit(cal, "fit")
     batch = sub.add_parser(
         "batch",
         help="solve many tuning problems (local process pool or a Dask cluster), resumably",

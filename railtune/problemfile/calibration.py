@@ -267,8 +267,11 @@ class CalibrationResult:
         return figure_of(ax)
 
 
-def calibrate(problem: Problem) -> CalibrationResult:
+def calibrate(problem: Problem, *, memory_limit: float | None = None) -> CalibrationResult:
     """Fit ``problem``'s ranged ``[support]`` parameters to its ``[measurement]``.
+
+    ``memory_limit`` (GB) replaces the file's ``[solver] memory_limit`` (default: half
+    the machine's memory); a fit estimated to need more is refused before IPOPT starts.
 
     Returns
     -------
@@ -291,7 +294,7 @@ def calibrate(problem: Problem) -> CalibrationResult:
             f"{{ min = ..., max = ... }} and a [measurement] section (decay_rate = "
             f"\"tdr.csv\" and/or receptance = \"hammer.csv\")")
     with in_section(problem.source):  # a measurement the model cannot be compared with
-        result = fit(spec, problem.case)
+        result = fit(spec, problem.case, memory_limit=memory_limit)
     tables = problem_tables(fitted_problem(problem, result.values),
                             folder=Path(problem.source).parent)
     fitted = build_problem(tables, problem.source)

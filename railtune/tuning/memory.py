@@ -23,14 +23,11 @@ up by some 10 %, so that the estimate lies above every peak measured from 1 000 
 
 from __future__ import annotations
 
-import os
-
-from railtune.core.checks import QUANTITIES
-from railtune.core.errors import RailtuneError
+from railtune.optim.memory import check_peak
 from railtune.tuning.spec import TuningSpec
 
-__all__ = ["BASE_BYTES", "LINE_BYTES", "POINT_BYTES", "check_memory", "default_memory_limit",
-           "estimate_solve_bytes", "peak_bytes"]
+__all__ = ["BASE_BYTES", "LINE_BYTES", "POINT_BYTES", "check_memory", "estimate_solve_bytes",
+           "peak_bytes"]
 
 BASE_BYTES = 200e6
 """Bytes of a solve process before its lines count: the libraries and a small problem."""
@@ -40,10 +37,6 @@ LINE_BYTES = 4e3
 
 POINT_BYTES = 0.1e3
 """Bytes per objective line, scenario and response point."""
-
-GB = 1e9
-"""Bytes in a GB, the unit of the memory limit."""
-
 
 def peak_bytes(lines: int, points: int) -> float:
     """Return the bytes one scenario's objective adds to the peak: ``lines`` at ``points``."""
@@ -65,11 +58,6 @@ def estimate_solve_bytes(spec: TuningSpec) -> float:
     return total
 
 
-def default_memory_limit() -> float:
-    """Return half of this machine's physical memory, GB (a shared machine's fair share)."""
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2 / GB
-
-
 def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "") -> float:
     """Refuse a solve whose estimated peak exceeds the memory limit; return the estimate, bytes.
 
@@ -79,35 +67,24 @@ def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "")
         The tuning problem.
     limit : float, optional
         The memory limit, GB, given by the caller; None: the spec's
-        ``solver.memory_limit``, or where that is None too, :func:`default_memory_limit`.
+        ``solver.memory_limit``, or where that is None too, half the machine's memory
+        (:func:`railtune.optim.memory.default_memory_limit`).
     source : str
-        Where the problem came from, to name in a refusal under the caller's ``limit``
-        or the default (a refusal under the spec's names its field, ``solver.memory_limit``).
+        Where the problem came from, named in a refusal under the caller's ``limit``
+        or the default (one under the spec's names its field, ``solver.memory_limit``).
 
     Raises
     ------
     RailtuneError
         If the estimate exceeds the limit (one line: the estimate, the limit and what
-        to do), or if ``limit`` is not a plausible memory size.
+        to do), or if ``limit`` is not a plausible memory size
+        (:func:`railtune.optim.memory.check_peak`).
     """
-    if limit is not None:
-        reason = QUANTITIES["memory"].refusal(limit)
-        if reason is not None:
-            raise RailtuneError(f"memory_limit = {limit!r}: {reason}")
-        gb, whose = float(limit), "the memory limit given"
-    elif spec.solver.memory_limit is not None:
-        gb, whose = float(spec.solver.memory_limit), "the memory limit"
-    else:
-        gb, whose = default_memory_limit(), "half this machine's memory"
     estimate = estimate_solve_bytes(spec)
-    if estimate <= gb * GB:
-        return estimate
     lines = sum(leaf.lines(s.case.frequency).size for s in spec.scenarios
                 for leaf in spec.objective.leaves)
-    message = (f"the solve would need about {estimate / GB:.3g} GB ({lines} objective lines "
-               f"in all over {len(spec.scenarios)} scenario(s)), more than {whose}, "
-               f"{gb:.3g} GB: use fewer frequency lines (a coarser grid) or fewer scenarios, "
-               f"or raise the limit ([solver] memory_limit, GB)")
-    if spec.solver.memory_limit is not None and limit is None:  # the file's key: name it
-        raise RailtuneError(message, field="solver.memory_limit", value=gb)
-    raise RailtuneError(f"{source}: {message}" if source else message)
+    check_peak(estimate, f"the solve ({lines} objective lines in all over "
+                         f"{len(spec.scenarios)} scenario(s))", limit,
+               spec.solver.memory_limit, source,
+               "fewer frequency lines (a coarser grid) or fewer scenarios")
+    return estimate

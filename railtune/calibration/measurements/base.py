@@ -47,6 +47,12 @@ class TrackModel:
     case: Case
     values: dict[str, Any]
     _owners: list = field(default_factory=list, repr=False, compare=False)
+    _samples: list = field(default_factory=list, repr=False, compare=False)
+
+    @property
+    def samples(self) -> tuple[tuple[int, int], ...]:
+        """The (lines, positions) of every receptance the measurements asked for."""
+        return tuple(self._samples)
 
     def receptance(self, frequency: np.ndarray, positions: Sequence[float]) -> Any:
         """Return the receptances from the force to ``positions`` at ``frequency`` (Hz).
@@ -58,6 +64,7 @@ class TrackModel:
 
         out, owner = callback_receptance(self.track, frequency, self.case.force_x, positions,
                                          self.values)
+        self._samples.append((np.size(frequency), np.size(positions)))
         if owner is not None:
             self._owners.append(owner)  # the callback lives as long as its expressions
         return out
