@@ -324,9 +324,10 @@ def estimate_fit_bytes(samples: tuple[tuple[int, int], ...]) -> float:
     Jacobian and the Gauss-Newton Hessian, per line and position; the engine's runs are
     in pieces of a bounded number of lines.  Measured (``python -m benchmarks.bench_memory``,
     the maximum resident set of ``railtune calibrate`` on ``problems/calibration/site-a.toml``:
-    a decay rate at the 29 EN 15461 positions, 1 000 to 20 000 lines): about 21 kB per
-    line, rounded up; its split into lines and positions follows the solve's
-    (:mod:`railtune.tuning.memory`), no receptance measurement having been measured.
+    a decay rate at the 29 EN 15461 positions, 1 000 to 20 000 lines): 19 kB per model line
+    and 100 MB besides, rounded up here; the split into lines and positions takes the
+    solve's per-line part (:data:`railtune.tuning.memory.LINE_BYTES`), no fit to a
+    receptance alone having been measured.
     """
     return FIT_BASE_BYTES + sum(n * (FIT_LINE_BYTES + FIT_POINT_BYTES * m) for n, m in samples)
 

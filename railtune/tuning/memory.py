@@ -13,12 +13,13 @@ lines, and is estimated as
 with no term in the number of design variables: the relaxation works on its grid of
 absorbers whatever the damper, and the NLP's Jacobian blocks are per line, not per variable.
 The constants are measured (``python -m benchmarks.bench_memory``, the maximum resident set
-of a ``railtune solve`` process): :data:`LINE_BYTES` and :data:`POINT_BYTES` from the slopes
-between 5 000 and 20 000 grid lines of the band-level solve (``tune-d595-band-level``: one
-scenario, one response point, 3.7 kB per line) and of the noise solve (``tune-d595-noise``:
-three scenarios, the 29 EN 15461 positions, 6.4 kB per objective line and scenario), and
-:data:`BASE_BYTES` from their peaks at 20 000 lines (about 180 MB left over), each rounded
-up by some 10 %, so that the estimate lies above every peak measured from 1 000 lines on.
+of a ``railtune solve`` process on ``problems/tuning`` files with 1 000 to 20 000 grid lines):
+the noise solve (``tune-d595-noise``: three scenarios, the 29 EN 15461 positions) grows by
+7.5 kB per objective line and scenario between 10 000 and 20 000 lines, the band-level solve
+(``tune-d595-band-level``: one scenario, one response point) by 3.8 kB per line (the
+least-squares slope; it flattens as the lines grow), and both peaks lie some 180 MB above
+that.  :data:`LINE_BYTES` and :data:`POINT_BYTES` are those two slopes, rounded up, and
+:data:`BASE_BYTES` the offset, so that the estimate lies above every peak measured.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ BASE_BYTES = 200e6
 LINE_BYTES = 4e3
 """Bytes per objective line and scenario, whatever the number of response points."""
 
-POINT_BYTES = 0.1e3
+POINT_BYTES = 0.14e3
 """Bytes per objective line, scenario and response point."""
 
 def peak_bytes(lines: int, points: int) -> float:
