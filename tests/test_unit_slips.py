@@ -9,6 +9,8 @@ from test_solve_report import toml_text
 
 import railtune
 from railtune.cli import main
+from railtune.objectives import BandLevel, Peak
+from railtune.objectives.base import partial_band_note
 from railtune.problemfile.builder import build_problem
 
 PAPER_DAMPER = {"m1": 3.65, "m2": 3.514, "k1": 50.63e6, "k2": 5.617e6, "eta1": 0.35,
@@ -155,3 +157,40 @@ def test_an_objective_band_beyond_the_grid_is_said_once_with_what_is_optimised(p
         "t.toml: [objective] band = [50.0, 3000.0]: the objective band 50-3000 Hz reaches beyond "
         "the frequency grid 100-2000 Hz: only 100-2000 Hz is optimised; widen the grid or narrow "
         "the band"]
+
+
+def test_bands_read_only_in_part_are_named_with_the_share_read():
+    frequency = np.geomspace(100.0, 2000.0, 200)
+    level = BandLevel(band=(100.0, 2000.0))
+    note = partial_band_note([level], frequency)
+    assert "100 Hz over 100-111.4 Hz (47 % of 88.39-111.4 Hz)" in note
+    assert "2000 Hz over 1782-2000 Hz (50 % of 1782-2245 Hz)" in note
+    assert "125 Hz" not in note and "1600 Hz" not in note  # whole bands are not named
+    # a grid past the end bands' edges: the band objective still keeps to its own band ...
+    wide = np.geomspace(80.0, 2500.0, 300)
+    assert "100 Hz over 100-111.4 Hz" in partial_band_note([level], wide)
+    # ... a band given by its edges is read whole, and a peak has no bands to name
+    assert partial_band_note([BandLevel(band=(88.4, 2245.0))], wide) == ""
+    assert partial_band_note([Peak(band=(100.0, 2000.0))], frequency) == ""
+
+
+def test_a_solve_reports_its_part_read_bands_in_its_record_and_summary(problems_dir):
+    problem = railtune.load_problem(problems_dir / "tuning" / "tune-d595-band-level.toml")
+    result = railtune.solve(problem)
+    (note,) = result.objective.notes
+    assert note.startswith("one-third-octave bands read only in part") and "100 Hz over" in note
+    assert f"note: {note}" in result.summary().splitlines()
+    assert type(result).from_dict(result.to_dict()).objective.notes == (note,)
+
+
+def test_a_noise_solve_says_the_bands_chosen_from_the_speed(problems_dir, tmp_path):
+    data = tomllib.loads((problems_dir / "tuning" / "tune-d595-noise.toml").read_text())
+    data["noise"]["speed"] = [160.0]
+    data["noise"].pop("band", None)
+    data["frequencies"]["count"] = 150
+    path = tmp_path / "fast.toml"
+    path.write_text(toml_text(data))
+    result = railtune.solve(railtune.load_problem(path))
+    assert result.objective.notes == (
+        "bands 125-5000 Hz, chosen from the speed: the default 100-5000 Hz holds wavelengths "
+        "the roughness 'iso3095-limit' does not cover at 160 km/h",)

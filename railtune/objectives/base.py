@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from railtune.analysis.bands import third_octave_bands
+from railtune.analysis.bands import Band, third_octave_bands
 from railtune.core.complexmath import SymComplex
 from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
@@ -44,6 +44,8 @@ __all__ = [
     "band_groups",
     "band_lines",
     "option",
+    "partial_band_note",
+    "spans",
 ]
 
 
@@ -58,6 +60,49 @@ def _band_edges(lo: float, hi: float) -> tuple[tuple[float, ...], tuple[float, .
     """Lower and upper edges (Hz) of the one-third-octave bands with nominal centre in [lo, hi]."""
     bands = third_octave_bands(lo, hi)
     return tuple(b.lower for b in bands), tuple(b.upper for b in bands)
+
+
+def spans(bands: Sequence[Band], frequency: np.ndarray,
+          within: tuple[float, float] | None = None) -> list[tuple[Band, float, float]]:
+    """Return each band with the part of its ``[lower, upper)`` inside the grid (and ``within``).
+
+    The grid's span is ``frequency[0]`` to ``frequency[-1]``, Hz; a band the grid
+    misses altogether is left out (it holds no line to average).
+    """
+    lo_f, hi_f = float(frequency[0]), float(frequency[-1])
+    if within is not None:
+        lo_f, hi_f = max(lo_f, within[0]), min(hi_f, within[1])
+    out = []
+    for band in bands:
+        lo, hi = max(band.lower, lo_f), min(band.upper, hi_f)
+        if hi > lo:
+            out.append((band, lo, hi))
+    return out
+
+
+def partial_band_note(objectives: Sequence[Objective], frequency: np.ndarray) -> str:
+    """Return a note naming the objectives' bands that are only partly read ("" if none).
+
+    A one-third-octave band's value is the mean over the lines it has; one that
+    passes the grid's ends (or the objective band's, for a band objective) is the mean
+    over part of the band.  The share is of the band's width on a log scale (1 % short
+    of whole, as edges written to four figures are, counts as whole).  Said,
+    not warned about: a 100-2000 Hz band on a 100-2000 Hz grid, as most shipped tuning
+    files have, reads its end bands from 100 Hz and up to 2000 Hz (about half of each).
+    """
+    seen: dict[float, str] = {}
+    for objective in objectives:
+        for band, lo, hi in objective.band_spans(frequency):
+            share = math.log(hi / lo) / math.log(band.upper / band.lower)
+            if share < 0.99 and band.nominal not in seen:
+                seen[band.nominal] = (f"{band.nominal:g} Hz over {lo:.4g}-{hi:.4g} Hz "
+                                      f"({100 * share:.0f} % of {band.lower:.4g}-"
+                                      f"{band.upper:.4g} Hz)")
+    if not seen:
+        return ""
+    return ("one-third-octave bands read only in part, each the mean over its lines in the "
+            "span given (the grid is " f"{float(frequency[0]):g}-{float(frequency[-1]):g} Hz): "
+            + "; ".join(seen[k] for k in sorted(seen)))
 
 
 def band_groups(frequency: np.ndarray, band: tuple[float, float]) -> list[np.ndarray]:
@@ -292,6 +337,16 @@ class Objective(Criterion):
                 f"line of the grid {frequency[0]:g}-{frequency[-1]:g} Hz")
         return idx
 
+    def band_spans(self, frequency: np.ndarray) -> list[tuple[Band, float, float]]:
+        """Return each one-third-octave band the objective averages and the span it reads.
+
+        A span ``(lo, hi)``, Hz, is the part of the band's ``[lower, upper)`` inside
+        the grid ``frequency`` (and, for an objective that keeps to its own band,
+        inside that).  Empty for an objective that is not made of one-third-octave
+        bands (a peak, a band average), as here.
+        """
+        return []
+
     @property
     def needs_decay_positions(self) -> bool:
         """True if the objective reads the 29 EN 15461 positions, not the response points.
@@ -326,6 +381,14 @@ class ThirdOctaveObjective(Objective):
     def groups(self, frequency: np.ndarray) -> list[np.ndarray]:
         """Return the line indices of each one-third-octave band in the objective band."""
         return band_groups(frequency, self.band)
+
+    def band_spans(self, frequency: np.ndarray) -> list[tuple[Band, float, float]]:
+        """Return each band (nominal centre in the band) and its span in the grid and band.
+
+        Its lines are those inside the objective band too (:func:`band_groups`),
+        so a 100-2000 Hz objective reads its 100 Hz band from 100 Hz up.
+        """
+        return spans(third_octave_bands(*self.band), frequency, self.band)
 
     def lines(self, frequency: np.ndarray) -> np.ndarray:
         """Return the objective's lines; error if no one-third-octave band has lines."""

@@ -12,7 +12,7 @@ from railtune.analysis.decay import EN15461_POSITIONS, en15461_decay_rate, posit
 from railtune.core import backend as bk
 from railtune.core.errors import RailtuneError
 from railtune.model.case import Case
-from railtune.objectives.base import BandPower, Objective, option
+from railtune.objectives.base import BandPower, Objective, option, spans
 
 if TYPE_CHECKING:  # the noise model loads with the first noise objective only
     from railtune.analysis.noise.model import NoiseBands
@@ -60,6 +60,10 @@ class Noise(Objective):
     def bands(self) -> list:
         """Return the one-third-octave bands (nominal centre in the objective band)."""
         return third_octave_bands(*self.band)
+
+    def band_spans(self, frequency: np.ndarray) -> list:
+        """Return each band and its span in the grid: all of the band the grid holds."""
+        return spans(self.bands(), frequency)
 
     def lines(self, frequency: np.ndarray) -> np.ndarray:
         """Return the grid lines of the bands, each band's from its lower to its upper edge."""

@@ -50,7 +50,8 @@ def objective_band_slips(objectives: tuple, frequency: np.ndarray) -> list[Railt
 
     The objective reads only the grid's lines, so such a band is optimised over less
     than it says; the solve runs, and the warning says over what.  (A one-third-octave
-    band whose edges pass the grid's ends is not warned about: most shipped tuning files
+    band whose edges pass the grid's ends is not warned about but said in the solve's
+    notes, :func:`railtune.objectives.base.partial_band_note`: most shipped tuning files
     have a 100-2000 Hz grid for a 100-2000 Hz band objective, whose end bands span
     89-112 Hz and 1782-2245 Hz.)
     """

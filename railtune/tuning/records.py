@@ -65,6 +65,11 @@ class ObjectiveRecord:
         Empty for a weighted sum (whose value has no units to compare in).
     improvement_units : str
         Units of ``improvement``: ``"dB"``, ``"dB(A)"`` or ``"dB/m"``.
+    notes : tuple of str
+        What the objective reads that its band does not say: one-third-octave bands
+        read only in part (:func:`~railtune.objectives.base.partial_band_note`), and
+        the noise bands chosen from the speed (``NoiseSpec.band_note``); empty (and
+        absent from the JSON) otherwise.
     """
 
     kind: str
@@ -76,6 +81,7 @@ class ObjectiveRecord:
     terms: tuple[TermRecord, ...] = field(default=(), metadata=OMIT_EMPTY)
     improvement: dict[str, float] = field(default_factory=dict, metadata=OMIT_EMPTY)
     improvement_units: str = field(default="", metadata=OMIT_EMPTY)
+    notes: tuple[str, ...] = field(default=(), metadata=OMIT_EMPTY)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -26,6 +26,7 @@ from railtune.core.records import NOT_RECORDED, Record, from_data
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
 from railtune.objectives import Objective, WeightedSum
+from railtune.objectives.base import partial_band_note
 from railtune.optim.status import SUCCESS, Status
 from railtune.optim.variables import latin_hypercube
 from railtune.tuning.comparison import (
@@ -49,6 +50,7 @@ from railtune.tuning.spec import TuningSpec
 from railtune.tuning.tunable import TuningProblem
 
 if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses it
+    from railtune.analysis.noise.model import NoiseSpec
     from railtune.tuning.relaxation import RelaxationResult
 
 __all__ = [
@@ -247,8 +249,18 @@ class SolveResult(Record):
         return figure_of(draw_solve_report(ax, self, band=band, title=title))
 
 
-def _objective_record(spec: TuningSpec, value: float) -> ObjectiveRecord:
+def _objective_record(spec: TuningSpec, value: float, frequency: np.ndarray,
+                      noise: NoiseSpec | None) -> ObjectiveRecord:
+    """Return the objective's record: its value, improvements and notes on its bands.
+
+    ``frequency`` is the problem's grid (a scenario's case may be cut to the
+    objective band), ``noise`` its noise spec, whose ``band_note`` a noise objective
+    reads.
+    """
     objective = spec.objective
+    notes = [partial_band_note(objective.leaves, frequency)]
+    if noise is not None and any(leaf.needs_noise for leaf in objective.leaves):
+        notes.append(noise.band_note)
     terms: tuple[TermRecord, ...] = ()
     improvement: dict[str, float] = {}
     units = ""
@@ -264,7 +276,8 @@ def _objective_record(spec: TuningSpec, value: float) -> ObjectiveRecord:
     return ObjectiveRecord(kind=objective.kind, value=value, units=objective.units,
                            band_hz=objective.band, aggregate=spec.aggregate,
                            scenarios=len(spec.scenarios), terms=terms,
-                           improvement=improvement, improvement_units=units)
+                           improvement=improvement, improvement_units=units,
+                           notes=tuple(n for n in notes if n))
 
 
 def _improvement(objective: Objective) -> tuple[str, Callable[[float, float], float]]:
@@ -494,7 +507,8 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
     result = SolveResult(
         problem=problem.name,
         status=status,
-        objective=_objective_record(spec, spec.value(tuned)),
+        objective=_objective_record(spec, spec.value(tuned), problem.case.frequency,
+                                    problem.noise),
         damper=tuned,
         natural_frequencies_hz=tuple(float(f) for f in tuned.natural_frequencies()),
         start=StartRecord(source=source, damper=start_damper,

@@ -140,6 +140,7 @@ def solve_summary(result: SolveRecord, scenarios: int) -> list[str]:
         f"({obj.aggregate} of {scenarios} scenario(s)): {show(obj.value, obj.units)} "
         f"(start {result.start.source}: {show(result.start.objective, obj.units)})",
         *_improvement_lines(obj),
+        *(f"note: {note}" for note in obj.notes),
         f"tuned damper: {damper_line(result.damper)}",
         *(["on a bound:", *_bounds_lines(result)] if result.at_bound else []),
         "natural frequencies (blocked rail): "
