@@ -53,7 +53,8 @@ class Problem:
     -----
     RailtuneWarning
         For a damper or reference damper whose natural frequencies all miss the
-        grid, most likely stiffnesses in MN/m (the damper warns about its mass, the
+        grid, most likely stiffnesses in MN/m (the damper warns about its mass and
+        about natural frequencies all below 20 Hz, the
         case about its grid, the noise spec about its speeds).
     """
 

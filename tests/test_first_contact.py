@@ -141,8 +141,8 @@ def test_a_stiffness_meant_in_mn_per_m_warns_and_still_runs(problems_dir, tmp_pa
     captured = capsys.readouterr()
     warning = [line for line in captured.err.splitlines() if line.startswith("railtune: ")]
     assert len(warning) == 1 and warning[0].startswith(f"railtune: warning: {path}: [damper]: "
-                                                       f"the natural frequencies ")
-    assert "all lie outside the grid 50-2000 Hz" in warning[0]
+                                                       f"natural frequencies 0.572 Hz, 1.48 Hz")
+    assert "a rail damper is tuned within the rolling-noise bands" in warning[0]
     assert "check the units (stiffnesses in N/m: 120 MN/m is 120e6)" in warning[0]
     assert "max " in captured.out  # the computation ran
 
@@ -167,5 +167,5 @@ def test_a_tuning_file_checks_its_start_and_its_reference(problems_dir):
     warnings = warning_lines(build_problem(data, "tune.toml"))
     assert len(warnings) == 2
     assert warnings[0].startswith("tune.toml: [damper] (free parameters at their initial values "
-                                  "or midpoints): the natural frequencies")
+                                  "or midpoints): natural frequencies")
     assert warnings[1].startswith("tune.toml: [reference_damper]: total mass 80 kg per bay")

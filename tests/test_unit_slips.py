@@ -62,9 +62,21 @@ def test_a_damper_in_grams_warns_in_python_where_it_is_built():
     assert _slips(lambda: railtune.TwoMassDamper(**PAPER_DAMPER)) == []
 
 
-def test_stiffnesses_in_mn_per_m_warn_when_the_problem_is_built():
+def test_stiffnesses_in_mn_per_m_warn_when_the_damper_is_built():
+    (slip,) = _slips(lambda: railtune.TwoMassDamper(**{**PAPER_DAMPER, "k1": 120.0,
+                                                        "k2": 120.0}))
+    assert slip.startswith("natural frequencies 0.572 Hz, 1.48 Hz: a rail damper is tuned")
+    assert "120 MN/m is 120e6" in slip
+    # said once: the problem does not say it again as natural frequencies off its grid
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", railtune.RailtuneWarning)
+        slipped = _case(np.linspace(50.0, 2000.0, 20), k1=120.0, k2=120.0)
+    assert _slips(lambda: railtune.Problem(name="units", case=slipped)) == []
+
+
+def test_a_damper_tuned_off_the_grid_warns_when_the_problem_is_built():
     f = np.linspace(50.0, 2000.0, 20)
-    slipped, plausible = _case(f, k1=120.0, k2=120.0), _case(f)
+    slipped, plausible = _case(f, k1=3e9, k2=3e9), _case(f)
     (slip,) = _slips(lambda: railtune.Problem(name="units", case=slipped))
     assert "all lie outside the grid 50-2000 Hz" in slip and "120 MN/m is 120e6" in slip
     assert _slips(lambda: railtune.Problem(name="plausible", case=plausible)) == []
@@ -194,3 +206,15 @@ def test_a_noise_solve_says_the_bands_chosen_from_the_speed(problems_dir, tmp_pa
     assert result.objective.notes == (
         "bands 125-5000 Hz, chosen from the speed: the default 100-5000 Hz holds wavelengths "
         "the roughness 'iso3095-limit' does not cover at 160 km/h",)
+
+
+def test_a_rail_loss_factor_in_per_cent_warns_in_python_and_the_file(problems_dir):
+    preset = {**railtune.RAIL_PRESETS["49E1"], "loss_factor": 2.0}
+    (slip,) = _slips(lambda: railtune.Rail(**preset))
+    assert slip.startswith("a rail loss factor of 2: a steel rail damps some 0.01 to 0.02")
+    assert "2 % is 0.02" in slip
+    assert _slips(lambda: railtune.Rail(**{**preset, "loss_factor": 0.02})) == []
+    data = tomllib.loads((problems_dir / "paper-d595-damped.toml").read_text())
+    data["rail"]["loss_factor"] = 2.0
+    (line,) = _slips(lambda: build_problem(data, "t.toml"))  # once, naming file and key
+    assert line.startswith("t.toml: [rail] loss_factor = 2.0: a rail loss factor of 2")

@@ -23,8 +23,10 @@ from railtune.core.errors import RailtuneError, RailtuneWarning
 
 __all__ = [
     "LOWEST_ASSESSED_SPEED_KMH",
+    "LOWEST_DAMPER_FREQUENCY_HZ",
     "LOWEST_GRID_TOP_HZ",
     "PLAUSIBLE_DAMPER_MASS_KG",
+    "PLAUSIBLE_RAIL_LOSS_FACTOR",
     "QUANTITIES",
     "BlockedDamper",
     "Quantity",
@@ -32,11 +34,13 @@ __all__ = [
     "check_fields",
     "check_positive",
     "check_quantity",
+    "damper_frequency_slip",
     "damper_grid_slip",
     "damper_mass_slip",
     "field_quantity",
     "grid_slip",
     "quantity_field",
+    "rail_loss_slip",
     "speed_slips",
     "warn",
 ]
@@ -216,6 +220,20 @@ LOWEST_GRID_TOP_HZ = 50.0
 some 50 Hz to 5 kHz, so a grid that ends below 50 Hz is most likely in kHz."""
 
 
+PLAUSIBLE_RAIL_LOSS_FACTOR = 0.1
+"""Largest plausible loss factor of the rail itself: steel with its fastenings' friction
+damps some 0.01 to 0.02 (the 0.02 of TWINS-type rolling-noise models, Thompson,
+*Railway Noise and Vibration*, Elsevier 2009, ch. 3); above 0.1 it is most likely a
+per cent (2 for 2 %, i.e. 0.02), while pads and ballast may well exceed it."""
+
+LOWEST_DAMPER_FREQUENCY_HZ = 20.0
+"""Lowest plausible natural frequency of a rail damper, Hz: rail dampers are tuned
+within the rolling-noise bands, some 100 Hz to 3 kHz (Thompson, Jones, Waters &
+Farrington, Applied Acoustics 68 (2007) 43-57, tune theirs to several frequencies
+in 400-1600 Hz); a damper whose every natural frequency lies below 20 Hz most likely
+has its stiffnesses in MN/m or kN/m (``k1 = 120`` for 120 MN/m gives about 1 Hz)."""
+
+
 class BlockedDamper(Protocol):
     """What the unit-slip checks read of a damper on a blocked rail."""
 
@@ -260,6 +278,22 @@ def grid_slip(frequency: np.ndarray) -> RailtuneWarning | None:
                            f"is 5000)", field="frequencies.max", value=top)
 
 
+def damper_frequency_slip(damper: BlockedDamper,
+                          field: str = "damper") -> RailtuneWarning | None:
+    """Return a warning if every natural frequency is below :data:`LOWEST_DAMPER_FREQUENCY_HZ`.
+
+    Said by the damper when it is built, whatever grid it is later used on.
+    """
+    natural = blocked_natural_frequencies(damper)
+    if not natural or max(natural) >= LOWEST_DAMPER_FREQUENCY_HZ:
+        return None
+    shown = ", ".join(f"{n:.3g} Hz" for n in natural)
+    return RailtuneWarning(f"natural frequencies {shown}: a rail damper is tuned within the "
+                           f"rolling-noise bands, not below {LOWEST_DAMPER_FREQUENCY_HZ:g} Hz; "
+                           f"check the units (stiffnesses in N/m: 120 MN/m is 120e6)",
+                           field=field)
+
+
 def damper_grid_slip(damper: BlockedDamper, frequency: np.ndarray,
                      field: str = "damper") -> RailtuneWarning | None:
     """Return a warning if every natural frequency of the damper misses the grid.
@@ -268,8 +302,8 @@ def damper_grid_slip(damper: BlockedDamper, frequency: np.ndarray,
     implausible (:func:`grid_slip`) is blamed instead of the stiffnesses.
     """
     lo, hi = float(np.min(frequency)), float(np.max(frequency))
-    if hi < LOWEST_GRID_TOP_HZ:
-        return None
+    if hi < LOWEST_GRID_TOP_HZ or damper_frequency_slip(damper) is not None:
+        return None  # the grid, or the damper itself, is blamed (grid_slip, the damper)
     natural = blocked_natural_frequencies(damper)
     if any(lo <= n <= hi for n in natural):
         return None
@@ -277,6 +311,16 @@ def damper_grid_slip(damper: BlockedDamper, frequency: np.ndarray,
     return RailtuneWarning(f"the natural frequencies {shown} all lie outside the grid "
                            f"{lo:g}-{hi:g} Hz, so the damper hardly acts there; check the "
                            f"units (stiffnesses in N/m: 120 MN/m is 120e6)", field=field)
+
+
+def rail_loss_slip(loss_factor: float) -> RailtuneWarning | None:
+    """Return a warning for a rail loss factor above :data:`PLAUSIBLE_RAIL_LOSS_FACTOR`."""
+    if loss_factor <= PLAUSIBLE_RAIL_LOSS_FACTOR:
+        return None
+    return RailtuneWarning(f"a rail loss factor of {loss_factor:g}: a steel rail damps some "
+                           f"0.01 to 0.02, not above {PLAUSIBLE_RAIL_LOSS_FACTOR:g}; was it "
+                           f"given in per cent? (loss factors are fractions: 2 % is 0.02)",
+                           field="rail.loss_factor", value=loss_factor)
 
 
 def speed_slips(speeds: Sequence[float]) -> list[RailtuneWarning]:

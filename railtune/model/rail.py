@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.core.checks import check_fields, quantity_field
+from railtune.core.checks import check_fields, quantity_field, rail_loss_slip, warn
 from railtune.core.errors import RailtuneError
 from railtune.engine.freewaves import FreeWaves
 
@@ -78,6 +78,7 @@ class Rail:
 
     def __post_init__(self) -> None:
         check_fields(self)  # each number against its row of core.checks.QUANTITIES
+        warn([rail_loss_slip(self.loss_factor)])  # 2 for 2 %
         try:
             object.__setattr__(self, "theory", BeamTheory(self.theory))
         except ValueError:

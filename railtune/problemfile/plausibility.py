@@ -15,9 +15,11 @@ from __future__ import annotations
 import numpy as np
 
 from railtune.core.checks import (
+    damper_frequency_slip,
     damper_grid_slip,
     damper_mass_slip,
     grid_slip,
+    rail_loss_slip,
     speed_slips,
 )
 from railtune.core.errors import RailtuneWarning
@@ -31,13 +33,15 @@ __all__ = ["located_warning", "objective_band_slips", "problem_warnings",
 def _raw_warnings(problem: Problem) -> list[RailtuneWarning | None]:
     """Return the unit slips of ``problem``'s grid, dampers and speeds (None: no slip)."""
     f = problem.frequency
-    slips: list[RailtuneWarning | None] = [grid_slip(f)]
+    slips: list[RailtuneWarning | None] = [grid_slip(f),
+                                           rail_loss_slip(problem.track.rail.loss_factor)]
     dampers = [("damper", problem.track.damper)]
     if problem.tuning is not None:
         dampers.append(("reference_damper", problem.tuning.reference))
     for field, damper in dampers:
         if isinstance(damper, Damper):  # none, or a mix built in code: no product
-            slips += [damper_grid_slip(damper, f, field), damper_mass_slip(damper, field)]
+            slips += [damper_frequency_slip(damper, field), damper_grid_slip(damper, f, field),
+                      damper_mass_slip(damper, field)]
     if problem.noise is not None:
         slips += speed_slips(problem.noise.speeds)
     if problem.tuning is not None:

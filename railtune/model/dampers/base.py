@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from railtune.core.checks import check_quantity, damper_mass_slip, warn
+from railtune.core.checks import check_quantity, damper_frequency_slip, damper_mass_slip, warn
 from railtune.core.errors import RailtuneError
 from railtune.model.materials import CONSTANT_LOSS, Material
 
@@ -281,7 +281,8 @@ class Damper(ABC):
         for name, value in self.values().items():
             quantity = quantities[name] if name in quantities else self.quantity(name)
             check_quantity(type(self).__name__, name, value, quantity)
-        warn([damper_mass_slip(self)], stacklevel=4)  # a mass in g, or a whole vehicle's
+        # a mass in g or a whole vehicle's; stiffnesses in MN/m (natural frequencies near 1 Hz)
+        warn([damper_mass_slip(self), damper_frequency_slip(self)], stacklevel=4)
 
     @property
     def total_mass(self) -> float:
