@@ -9,6 +9,8 @@ from test_solve_report import toml_text
 
 import railtune
 from railtune.cli import main
+from railtune.objectives import BandLevel, Peak
+from railtune.objectives.base import partial_band_note
 from railtune.problemfile.builder import build_problem
 
 PAPER_DAMPER = {"m1": 3.65, "m2": 3.514, "k1": 50.63e6, "k2": 5.617e6, "eta1": 0.35,
@@ -60,9 +62,21 @@ def test_a_damper_in_grams_warns_in_python_where_it_is_built():
     assert _slips(lambda: railtune.TwoMassDamper(**PAPER_DAMPER)) == []
 
 
-def test_stiffnesses_in_mn_per_m_warn_when_the_problem_is_built():
+def test_stiffnesses_in_mn_per_m_warn_when_the_damper_is_built():
+    (slip,) = _slips(lambda: railtune.TwoMassDamper(**{**PAPER_DAMPER, "k1": 120.0,
+                                                        "k2": 120.0}))
+    assert slip.startswith("natural frequencies 0.572 Hz, 1.48 Hz: a rail damper is tuned")
+    assert "120 MN/m is 120e6" in slip
+    # said once: the problem does not say it again as natural frequencies off its grid
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", railtune.RailtuneWarning)
+        slipped = _case(np.linspace(50.0, 2000.0, 20), k1=120.0, k2=120.0)
+    assert _slips(lambda: railtune.Problem(name="units", case=slipped)) == []
+
+
+def test_a_damper_tuned_off_the_grid_warns_when_the_problem_is_built():
     f = np.linspace(50.0, 2000.0, 20)
-    slipped, plausible = _case(f, k1=120.0, k2=120.0), _case(f)
+    slipped, plausible = _case(f, k1=3e9, k2=3e9), _case(f)
     (slip,) = _slips(lambda: railtune.Problem(name="units", case=slipped))
     assert "all lie outside the grid 50-2000 Hz" in slip and "120 MN/m is 120e6" in slip
     assert _slips(lambda: railtune.Problem(name="plausible", case=plausible)) == []
@@ -155,3 +169,52 @@ def test_an_objective_band_beyond_the_grid_is_said_once_with_what_is_optimised(p
         "t.toml: [objective] band = [50.0, 3000.0]: the objective band 50-3000 Hz reaches beyond "
         "the frequency grid 100-2000 Hz: only 100-2000 Hz is optimised; widen the grid or narrow "
         "the band"]
+
+
+def test_bands_read_only_in_part_are_named_with_the_share_read():
+    frequency = np.geomspace(100.0, 2000.0, 200)
+    level = BandLevel(band=(100.0, 2000.0))
+    note = partial_band_note([level], frequency)
+    assert "100 Hz over 100-111.4 Hz (47 % of 88.39-111.4 Hz)" in note
+    assert "2000 Hz over 1782-2000 Hz (50 % of 1782-2245 Hz)" in note
+    assert "125 Hz" not in note and "1600 Hz" not in note  # whole bands are not named
+    # a grid past the end bands' edges: the band objective still keeps to its own band ...
+    wide = np.geomspace(80.0, 2500.0, 300)
+    assert "100 Hz over 100-111.4 Hz" in partial_band_note([level], wide)
+    # ... a band given by its edges is read whole, and a peak has no bands to name
+    assert partial_band_note([BandLevel(band=(88.4, 2245.0))], wide) == ""
+    assert partial_band_note([Peak(band=(100.0, 2000.0))], frequency) == ""
+
+
+def test_a_solve_reports_its_part_read_bands_in_its_record_and_summary(problems_dir):
+    problem = railtune.load_problem(problems_dir / "tuning" / "tune-d595-band-level.toml")
+    result = railtune.solve(problem)
+    (note,) = result.objective.notes
+    assert note.startswith("one-third-octave bands read only in part") and "100 Hz over" in note
+    assert f"note: {note}" in result.summary().splitlines()
+    assert type(result).from_dict(result.to_dict()).objective.notes == (note,)
+
+
+def test_a_noise_solve_says_the_bands_chosen_from_the_speed(problems_dir, tmp_path):
+    data = tomllib.loads((problems_dir / "tuning" / "tune-d595-noise.toml").read_text())
+    data["noise"]["speed"] = [160.0]
+    data["noise"].pop("band", None)
+    data["frequencies"]["count"] = 150
+    path = tmp_path / "fast.toml"
+    path.write_text(toml_text(data))
+    result = railtune.solve(railtune.load_problem(path))
+    assert result.objective.notes == (
+        "bands 125-5000 Hz, chosen from the speed: the default 100-5000 Hz holds wavelengths "
+        "the roughness 'iso3095-limit' does not cover at 160 km/h",)
+
+
+def test_a_rail_loss_factor_in_per_cent_warns_in_python_and_the_file(problems_dir):
+    preset = {**railtune.RAIL_PRESETS["49E1"], "loss_factor": 2.0}
+    (slip,) = _slips(lambda: railtune.Rail(**preset))
+    assert slip.startswith("a rail loss factor of 2: a steel rail damps some 0.01 to 0.02")
+    assert "2 % is 0.02" in slip
+    assert _slips(lambda: railtune.Rail(**{**preset, "loss_factor": 0.02})) == []
+    data = tomllib.loads((problems_dir / "paper-d595-damped.toml").read_text())
+    data["rail"]["loss_factor"] = 2.0
+    (line,) = _slips(lambda: build_problem(data, "t.toml"))  # once, naming file and key
+    assert line.startswith("t.toml: [rail] loss_factor = 2.0: a rail loss factor of 2")
