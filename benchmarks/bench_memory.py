@@ -13,7 +13,7 @@ before the memory work, say), at line counts up to ``--against-max`` only.
 
 Writes ``memory.md``.  Run:
 python -m benchmarks.bench_memory [--lines N ...] [--against DIR] [--against-max N]
-[--quick] [--out-dir DIR]
+[--label TEXT] [--quick] [--out-dir DIR]
 """
 
 from __future__ import annotations
@@ -75,18 +75,19 @@ def peak_rss(command: str, problem: Path, folder: Path, tree: Path = ROOT) -> tu
     """Return the peak resident memory (bytes) and wall time (s) of one command's process."""
     out = folder / f"out-{command}{SUFFIX.get(command, '.csv')}"
     env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    errors = folder / "stderr.txt"
     start = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "railtune", command, str(problem),
-                             "--out", str(out)], cwd=folder, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
+    with errors.open("w") as stderr:  # a file, not a pipe: wait4 must not wait on a full pipe
+        proc = subprocess.Popen([sys.executable, "-m", "railtune", command, str(problem),
+                                 "--out", str(out)], cwd=folder, env=env,
+                                stdout=subprocess.DEVNULL, stderr=stderr)
+        _, status, usage = os.wait4(proc.pid, 0)  # this child's own rusage
     seconds = time.perf_counter() - start
-    error = proc.stderr.read().decode() if proc.stderr else ""
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode not in (0, 1):  # 1: a solve or fit that did not converge
         raise SystemExit(f"bench_memory: {command} {problem.name} failed ({proc.returncode}): "
-                         f"{error.strip()}")
-    return usage.ru_maxrss * 1024.0, seconds
+                         f"{errors.read_text().strip()}")
+    return usage.ru_maxrss * 1024.0, seconds  # ru_maxrss is in KiB on Linux
 
 
 def slope(lines: list[int], peaks: list[float]) -> tuple[float, float]:
@@ -129,7 +130,7 @@ def run(lines: tuple[int, ...], against: Path | None, against_max: int) -> dict:
     return figures
 
 
-def report(figures: dict, against: Path | None) -> str:
+def report(figures: dict, against: Path | None, label: str = "") -> str:
     """Return the Markdown report of :func:`run`'s figures."""
     lines = next(iter(figures.values()))
     counts = [r["lines"] for r in lines]
@@ -161,7 +162,8 @@ def report(figures: dict, against: Path | None) -> str:
                            f"{r['seconds']:.1f} |")
     compared = [(label, r) for label, rows in figures.items() for r in rows if "against" in r]
     if compared and against is not None:
-        out += ["", f"Against the source tree `{against}` (the same files, the same machine):",
+        name = f"`{against}`" + (f" ({label})" if label else "")
+        out += ["", f"Against the source tree {name} (the same files, the same machine):",
                 "", "| solve | lines | this tree (MB) | against (MB) | ratio | this tree (s) "
                 "| against (s) |", "|---|---|---|---|---|---|---|"]
         for label, r in compared:
@@ -182,12 +184,14 @@ def main(argv: list[str] | None = None) -> dict:
                         help="also run the solves from this source tree (its PYTHONPATH)")
     parser.add_argument("--against-max", type=int, default=10000, metavar="N",
                         help="run --against only up to N lines (default 10000)")
+    parser.add_argument("--label", default="", metavar="TEXT",
+                        help="what the --against tree is, for the report")
     parser.add_argument("--quick", action="store_true", help="tiny line counts, seconds")
     parser.add_argument("--out-dir", help="where memory.md goes (default benchmarks/results)")
     args = parser.parse_args(argv)
     lines = tuple(args.lines or (QUICK_LINES if args.quick else FULL_LINES))
     figures = run(lines, args.against, args.against_max)
-    text = report(figures, args.against)
+    text = report(figures, args.against, args.label)
     (output_dir(args.out_dir, args.quick) / "memory.md").write_text(text)
     print(text)
     return figures
