@@ -40,12 +40,13 @@ from railtune.engine.freewaves import FreeWaves
 __all__ = ["LINES_PER_RUN", "line_chunks", "wave_receptance"]
 
 LINES_PER_RUN = 2048
-"""The most frequency lines one engine run carries where memory matters (the tuning's runs).
+"""The most frequency lines one run of the numeric engine carries (numbers or jets).
 
 A run holds a few complex numbers per line, spring event and response point
 (more on jets); lines are independent, so runs of at most this many lines give
 the same numbers as one run and bound what a run holds however fine the grid.
-At this size numpy's per-call overhead is already negligible.
+A run this long is still dominated by its arithmetic, not by numpy's per-call
+overhead.
 """
 
 

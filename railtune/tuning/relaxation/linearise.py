@@ -61,9 +61,10 @@ class Linearisation:
     def a(self) -> np.ndarray:
         """``A = (d alpha / d k_d) kappa / scale``, (n_lines n_points, n_grid), per kg.
 
-        Built on each access, (n_lines n_points n_grid) complex numbers: the
-        models take the rows they need (:meth:`a_rows`) and never this whole matrix,
-        whose size is that of the receptance times the grid's.
+        Built on each access, (n_lines n_points n_grid) complex numbers, the
+        receptance's size times the grid's: only the peak's cones (:meth:`parts`)
+        take it whole, on their working set of lines; the other models take the
+        rows they need (:meth:`a_rows`) or none.
         """
         return self.a_rows(np.arange(self.alpha.size))
 
