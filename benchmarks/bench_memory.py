@@ -175,8 +175,7 @@ def report(figures: dict, against: Path | None, label: str = "") -> str:
 
 def main(argv: list[str] | None = None) -> dict:
     """Run the benchmark, write ``memory.md`` and return the figures."""
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench_memory",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lines", type=int, nargs="+", metavar="N",
                         help=f"line counts (default {' '.join(map(str, FULL_LINES))}; "
                              f"--quick: {' '.join(map(str, QUICK_LINES))})")
