@@ -93,7 +93,7 @@ class Mistake:
     outputs: tuple[str, ...] = ()
     kept: tuple[str, ...] = ()
     interrupt: tuple[int, float] | None = None  # (signal, seconds after start)
-    memory_gb: float | None = None  # address-space limit of the process
+    memory_gb: float | None = None  # resident memory at which it is killed, as out of memory
     quick: bool = False
 
 
@@ -154,7 +154,7 @@ NOISE_TUNING = "tuning/tune-d595-noise.toml"
 SITE = "calibration/site-a.toml"
 PY_TRACK = """
 import railtune
-rail = railtune.Rail(**railtune.RAIL_PRESETS["49E1"])
+rail = railtune.Rail(**railtune.RAIL_PRESETS["UIC49"])
 support = railtune.Support(pad_stiffness=120e6, pad_loss_factor=0.3, sleeper_mass=131.0,
                            ballast_stiffness=60e6, ballast_loss_factor=0.6)
 """
@@ -325,8 +325,8 @@ MISTAKES: tuple[Mistake, ...] = (
             argv=("batch", "{tmp}/empty", "--out", "{tmp}/runs")),
     # -- interrupts -----------------------------------------------------------------------
     Mistake("ctrl-c-solve", "Ctrl-C during a noise solve", base=NOISE_TUNING,
-            argv=("solve", "{file}", "--out", "{tmp}/t.json", "--out-problem",
-                  "{tmp}/t.toml"), right=("interrupted",), outputs=("t.json", "t.toml"),
+            argv=("solve", "{file}", "--out", "{tmp}/t.json"), right=("interrupted",),
+            outputs=("t.json",),
             interrupt=(signal.SIGINT, 6.0)),
     Mistake("ctrl-c-calibrate", "Ctrl-C during a calibration", base=SITE,
             argv=("calibrate", "{file}", "--out", "{tmp}/fit.toml"), right=("interrupted",),
@@ -340,10 +340,10 @@ MISTAKES: tuple[Mistake, ...] = (
             right=("interrupted",), kept=("runs/summary.csv",),
             interrupt=(signal.SIGTERM, 8.0)),
     # -- memory ---------------------------------------------------------------------------
-    Mistake("noise-solve-huge-grid", "a noise solve on 200 000 lines (4 GB allowed)",
-            base=NOISE_TUNING, edit=put("frequencies.count", 200000),
+    Mistake("noise-solve-huge-grid", "a noise solve on 1 000 000 lines (more than the "
+            "machine holds)", base=NOISE_TUNING, edit=put("frequencies.count", 1_000_000),
             argv=("solve", "{file}", "--out", "{tmp}/t.json"), outputs=("t.json",),
-            memory_gb=4.0),
+            memory_gb=6.0),
     # -- the Python API -------------------------------------------------------------------
     Mistake("py-damper-grams", "TwoMassDamper(m1=3650, ...)", base=None,
             python="import railtune\nrailtune.TwoMassDamper(m1=3650, m2=3.514, k1=50.63e6, "
@@ -458,6 +458,8 @@ def _classify(mistake: Mistake, tmp: Path, status: int, out: str, err: str) -> s
         return "wrong"  # hung, or left its workers behind
     if "Traceback" in err or status < 0:
         return "traceback"  # a traceback, or killed by a signal (out of memory, say)
+    if "[killed above" in err:
+        return "traceback"
     left = [name for name in mistake.outputs if (tmp / name).exists()]
     missing = [name for name in mistake.kept if not (tmp / name).exists()]
     if mistake.interrupt is not None:
@@ -484,13 +486,40 @@ def _classify(mistake: Mistake, tmp: Path, status: int, out: str, err: str) -> s
     return "wrong"
 
 
-def _limit(gigabytes: float) -> Callable[[], None]:
-    def apply() -> None:
-        import resource
+def _resident(group: int) -> int:
+    """Return the resident memory of the processes of session ``group``, bytes."""
+    total = 0
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            if os.getsid(int(proc.name)) == group:
+                total += int((proc / "statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, IndexError, ValueError):
+            continue
+    return total
 
-        size = int(gigabytes * 2**30)
-        resource.setrlimit(resource.RLIMIT_AS, (size, size))
-    return apply
+
+def _watch(proc: subprocess.Popen, memory_gb: float | None, timeout: float) -> str:
+    """Wait for ``proc``; kill it, as the kernel would, if its session passes ``memory_gb``.
+
+    Returns a note for standard error ("" if it ended by itself).  The kill is
+    what running out of memory on the 24 GB machine would do later; here it spares
+    the machine, which others share.
+    """
+    if memory_gb is None:
+        proc.wait(timeout=timeout)
+        return ""
+    deadline = time.monotonic() + timeout
+    while proc.poll() is None:
+        if _resident(proc.pid) > memory_gb * 2**30:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            return f"\n[killed above {memory_gb:g} GB resident, as out of memory]"
+        if time.monotonic() > deadline:
+            raise subprocess.TimeoutExpired(proc.args, timeout)
+        time.sleep(0.2)
+    return ""
 
 
 def run(mistake: Mistake, pythonpath: Path) -> Outcome:
@@ -509,9 +538,7 @@ def run(mistake: Mistake, pythonpath: Path) -> Outcome:
         with open(tmp / ".stdout", "w+") as stdout, open(tmp / ".stderr", "w+") as stderr:
             # files, not pipes: workers a killed command leaves behind would hold a pipe open
             proc = subprocess.Popen(argv, cwd=tmp, env=env, stdout=stdout, stderr=stderr,
-                                    text=True, start_new_session=True,
-                                    preexec_fn=_limit(mistake.memory_gb) if mistake.memory_gb
-                                    else None)
+                                    text=True, start_new_session=True)
             killed = ""
             try:
                 if mistake.interrupt is not None:
@@ -520,7 +547,7 @@ def run(mistake: Mistake, pythonpath: Path) -> Outcome:
                         proc.wait(timeout=after)
                     except subprocess.TimeoutExpired:
                         proc.send_signal(sig)
-                proc.wait(timeout=600)
+                killed = _watch(proc, mistake.memory_gb, 600.0)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()

@@ -21,6 +21,13 @@ to about 1e-10 on the value and 1e-7 on the parameters here, so the defaults lea
 magnitude for other machines and library versions and still catch an optimum that moves.
 A row that needs more says why in its ``notes``.
 
+A multimodal problem's row may list ``local_optima``: other local optima, each checked
+(converged, KKT) on some machine, that IPOPT is known to end in from the same start.
+Which one it ends in can depend on the last bits of the BLAS (on tune-two-mass-six-free
+an Intel Xeon reached the best from the relaxation start, an AMD EPYC two local optima
+0.06 % and 0.07 % above it).  The tests accept the best or a listed local optimum, each
+to the row's tolerances; finding the best basin whatever the machine is issue 20's work.
+
 "Best known" is checked by methods that owe nothing to the relaxation start, all run by
 ``python -m benchmarks.catalogue`` on the numpy engine's value: ``railtune.solve`` with
 ``start = "multistart"`` (six IPOPT runs: the relaxation, the midpoint and four
@@ -36,10 +43,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
-__all__ = ["OPTIMA", "Optimum", "is_level", "shortfall"]
+__all__ = ["OPTIMA", "LocalOptimum", "Optimum", "is_level", "shortfall"]
 
 
 def is_level(units: str) -> bool:
@@ -57,6 +64,17 @@ def shortfall(units: str, maximise: bool, value: float, best: float) -> float:
     if is_level(units):
         return 10 ** (delta / 10) - 1
     return delta / abs(best)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LocalOptimum:
+    """A local optimum of a row's problem other than the best known: its value and design."""
+
+    value: float
+    damper: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "damper", MappingProxyType(dict(self.damper)))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,6 +101,8 @@ class Optimum:
         Absolute tolerance on loss factors.
     notes : str
         Why a tolerance is looser than the default (shown when the row fails).
+    local_optima : tuple of LocalOptimum
+        Other local optima IPOPT is known to end in (see the module docstring).
     """
 
     problem: str
@@ -94,9 +114,34 @@ class Optimum:
     log_tol: float = 1e-4
     eta_atol: float = 1e-4
     notes: str = field(default="", compare=False)
+    local_optima: tuple[LocalOptimum, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "damper", MappingProxyType(dict(self.damper)))
+
+    def basins(self) -> tuple[Optimum, ...]:
+        """Return the row itself, then a row for each local optimum (same tolerances)."""
+        return (self, *(replace(self, value=o.value, damper=o.damper, local_optima=())
+                        for o in self.local_optima))
+
+    def misses(self, variables, value: float, damper) -> list[str]:
+        """Return why ``value`` and ``damper`` match neither the best nor a local optimum.
+
+        Empty when they match the best known, or a listed local optimum, to the tolerances.
+        """
+        out: list[str] = []
+        for i, basin in enumerate(self.basins()):
+            name = "best known" if i == 0 else f"local optimum {i}"
+            if basin.value_error(value) > basin.value_rtol:
+                out.append(f"{name}: {value!r} {self.units}, catalogued {basin.value!r} "
+                           f"(relative error {basin.value_error(value):.2e} > "
+                           f"{basin.value_rtol:g})")
+                continue
+            parameters = basin.parameter_misses(variables, damper)
+            if not parameters:
+                return []
+            out.append(f"{name}: " + "; ".join(parameters))
+        return out
 
     def value_error(self, value: float) -> float:
         """Return ``|value - self.value| / |self.value|``."""
@@ -233,10 +278,23 @@ OPTIMA: tuple[Optimum, ...] = (
     # Value: railtune.solve (relaxation start). Second method, multistart (6 starts, won by
     # midpoint): 1.045103363e-08 (gap -2.1e-11). Other gaps: IPOPT from the midpoint +4.5e-01
     # (infeasible); DE + polish (seed 0) +9.1e-03; IPOPT from DE's design +7.0e-04.
+    # On an AMD EPYC (2026-12-24, numpy 2.4.6, casadi 3.8.2) IPOPT from the same relaxation
+    # start ends in one of two other local optima: railtune.solve at +6.3e-04, m2 on its
+    # bound and the mass budget spent (1.164 + 6.0 kg); the bare NLP (1000 iterations) and
+    # the full-epigraph solve at +7.0e-04 (DE's basin above).
     Optimum(problem="tune-two-mass-six-free", status="optimal",
             value=1.0451033628e-08, units="m/N",
             damper={"m1": 3.86825152, "m2": 3.295748552, "k1": 3.109088289e+06,
-                    "k2": 6.767252392e+07, "eta1": 0.11480257, "eta2": 0.05000000938}),
+                    "k2": 6.767252392e+07, "eta1": 0.11480257, "eta2": 0.05000000938},
+            local_optima=(
+                LocalOptimum(value=1.0457639332e-08,
+                             damper={"m1": 1.163999927, "m2": 6.0, "k1": 3.767255857e+06,
+                                     "k2": 1.106794387e+07, "eta1": 0.05,
+                                     "eta2": 0.4065118758}),
+                LocalOptimum(value=1.0458370775e-08,
+                             damper={"m1": 1.163999923, "m2": 6.0, "k1": 3.544319899e+06,
+                                     "k2": 1.67652507e+07, "eta1": 0.1244230669,
+                                     "eta2": 0.05000000739}))),
     # Value: railtune.solve (relaxation start). Second method, multistart (6 starts, won by
     # midpoint): -174.7808378 (gap -6.6e-15). Other gaps: IPOPT from the midpoint -6.6e-15; DE +
     # polish (seed 0) +2.2e-12; IPOPT from DE's design -6.6e-15.

@@ -101,10 +101,7 @@ def assert_at_optimum(row, spec, status, value, damper):
     """Assert status, value (numpy engine, every line) and free parameters match ``row``."""
     assert status.value == row.status
     assert spec.feasible(damper), spec.constraints.violations(damper)
-    assert row.value_error(value) <= row.value_rtol, (
-        f"{row.problem}: {value!r} {row.units}, catalogued {row.value!r} (relative error "
-        f"{row.value_error(value):.2e} > {row.value_rtol:g})")
-    misses = row.parameter_misses(spec.variables, damper)
+    misses = row.misses(spec.variables, value, damper)  # the best, or a listed local optimum
     assert not misses, f"{row.problem}: " + "; ".join(misses) + (
         f" [{row.notes}]" if row.notes else "")
 

@@ -169,8 +169,10 @@ def test_solve_json_carries_every_record_field(solved):
                           "natural_frequencies_hz", "start", "metrics", "solver", "at_bound",
                           "comparison"]
     assert data["status"] == "optimal" and data["converged"] is True
-    assert set(data["objective"]) == _field_names(ObjectiveRecord) - {"terms", "improvement",
-                                                                       "improvement_units"}
+    absent = {"terms", "improvement", "improvement_units"}  # empty here, so not written
+    if not solved.objective.notes:
+        absent.add("notes")
+    assert set(data["objective"]) == _field_names(ObjectiveRecord) - absent
     assert set(data["start"]) == _field_names(StartRecord) - {"note"}  # none here
     assert set(data["solver"]) == _field_names(SolverRecord)
     assert data["solver"] == json.loads(json.dumps(dataclasses.asdict(solved.solver)))  # tuples

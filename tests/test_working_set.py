@@ -15,6 +15,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from optima import OPTIMA
 
 import railtune
 from railtune.objectives import objective
@@ -26,8 +27,11 @@ from railtune.tuning.solve import Status, solve
 from railtune.tuning.spec import SolverOptions
 
 
+CATALOGUE = {row.problem: row for row in OPTIMA}
+
+
 def peak_problem(problems_dir, name, *, sleepers=None, count=None, band=None, given=None,
-                 epigraph_lines="working-set", **objective_keys):
+                 epigraph_lines="working-set", max_iter=None, **objective_keys):
     """Return a shipped problem with the peak objective, optionally coarser or from a start."""
     text = (problems_dir / "tuning" / f"{name}.toml").read_text()
     if sleepers is not None:
@@ -39,6 +43,8 @@ def peak_problem(problems_dir, name, *, sleepers=None, count=None, band=None, gi
     if band is not None:
         data["objective"]["band"] = list(band)
     data.setdefault("solver", {})["epigraph_lines"] = epigraph_lines
+    if max_iter is not None:
+        data["solver"]["max_iter"] = max_iter
     if given is not None:
         data["solver"]["start"] = "given"
         data["damper"]["k1"]["initial"], data["damper"]["k2"]["initial"] = given
@@ -77,14 +83,23 @@ COARSE = {"sleepers": 40, "count": 60}
 @pytest.mark.parametrize(("name", "size"), [("tune-d595-peak", COARSE),
                                             ("tune-d544-peak", COARSE),
                                             ("tune-two-mass-six-free", COARSE),
-                                            ("tune-two-mass-six-free", {}),
+                                            ("tune-two-mass-six-free", {"max_iter": 1000}),
                                             ("tune-d595-peak", {})])
 def test_working_set_equals_the_full_epigraph(problems_dir, name, size):
     """The shipped peak problems (coarser copies and tune-d595-peak at full size)."""
     working_problem = peak_problem(problems_dir, name, **size)
     full_problem = peak_problem(problems_dir, name, epigraph_lines="all", **size)
     working, full = solve(working_problem), solve(full_problem)
-    assert_same_optimum(working, full)
+    row = CATALOGUE.get(name)
+    if "count" not in size and row is not None and row.local_optima:
+        # multimodal: the two NLPs, with other constraints, may end in other catalogued
+        # local optima (tests/optima.py); each must be one, and converged
+        for result in (working, full):
+            assert result.status is Status.OPTIMAL
+            assert not row.misses(working_problem.tuning.variables, result.objective.value,
+                                  result.damper)
+    else:
+        assert_same_optimum(working, full)
     assert_exact_on_the_grid(working_problem, working)
     n_lines = working_problem.tuning.objective.lines(
         working_problem.tuning.scenarios[0].case.frequency).size
