@@ -26,7 +26,6 @@ from railtune.tuning.nlp.working_set import violated_lines, working_lines
 from railtune.tuning.solve import Status, solve
 from railtune.tuning.spec import SolverOptions
 
-
 CATALOGUE = {row.problem: row for row in OPTIMA}
 
 
