@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError, RailtuneWarning
+from railtune.core.extras import install_line
 from railtune.core.files import write_bytes_atomic, write_text_atomic
 from railtune.core.records import OMIT_EMPTY, Record
 from railtune.objectives import OBJECTIVES
@@ -662,8 +663,8 @@ def _execute(runs: Sequence[Run], workers: int | None, scheduler: str | None, dr
         try:
             from distributed import Client, as_completed
         except ImportError:
-            raise RailtuneError("--scheduler needs dask.distributed: pip install "
-                                "'railtune[batch]'") from None
+            raise RailtuneError("--scheduler needs dask.distributed, the batch extra: "
+                                f"{install_line('batch')}") from None
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:

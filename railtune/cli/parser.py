@@ -8,9 +8,27 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from railtune import __version__
+from railtune.core.extras import install_line
 
-__all__ = ["build_parser"]
+__all__ = ["build_parser", "version"]
+
+
+def version() -> str:
+    """Return railtune's version: the installed distribution's, else the package's own.
+
+    ``importlib.metadata`` reads what pip installed (``pyproject.toml``'s
+    ``version``); a source tree on ``PYTHONPATH`` that was never installed falls
+    back to :data:`railtune.__version__`.
+    """
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("railtune")
+    except PackageNotFoundError:
+        from railtune import __version__
+
+        return __version__
 
 
 def _command(sub: Any, name: str, *, summary: str, description: str, out: tuple[str, str],
@@ -49,7 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
             "problem-file reference (docs/)."
         ),
     )
-    parser.add_argument("--version", action="version", version=f"railtune {__version__}")
+    parser.add_argument("--version", action="version", version=f"railtune {version()}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     rec = _command(
@@ -212,8 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="local worker processes (default: the number of cores)")
     batch.add_argument("--scheduler", metavar="tcp://host:port",
                        help="send the runs to this existing Dask distributed scheduler instead "
-                            "of the local pool (needs the batch extra: pip install "
-                            "\".[batch]\")")
+                            "of the local pool (needs the batch extra: "
+                            f"{install_line('batch')})")
     batch.add_argument("--force", action="store_true",
                        help="rerun runs whose result already exists")
     batch.add_argument("--no-figures", action="store_true",

@@ -335,14 +335,20 @@ _SECTIONS = (
         Key("sleepers", "integer", minimum=2, maximum=100_000, choices=(INFINITE,),
             description="supports N in the truncated track, or the infinite periodic track"),
         Key.field(Support, "pad_stiffness", design=True,
-                  description="rail pad stiffness k_r (a range: fitted to [measurement])"),
-        Key.field(Support, "pad_loss_factor", design=True, description="rail pad loss factor"),
+                  description="rail pad stiffness k_r, per rail seat (one pad) (a range: "
+                              "fitted to [measurement])"),
+        Key.field(Support, "pad_loss_factor", design=True,
+                  description="rail pad loss factor, per rail seat"),
         Key.field(Support, "sleeper_mass", design=True,
-                  description="half-sleeper mass M_s (one rail)"),
-        Key.field(Support, "ballast_stiffness", design=True, description="ballast stiffness k_b"),
+                  description="half-sleeper mass M_s: half a sleeper, the share of one rail "
+                              "seat (a 280 kg monobloc sleeper is 140 kg)"),
+        Key.field(Support, "ballast_stiffness", design=True,
+                  description="ballast stiffness k_b per half sleeper (per rail seat): the "
+                              "ballast under one rail's half of the sleeper"),
         Key.field(Support, "ballast_loss_factor", design=True,
-                  description="ballast loss factor"),
-    ), overridable=True, description="the sleepers and the support under each; the "
+                  description="ballast loss factor, per half sleeper (per rail seat)"),
+    ), overridable=True, description="the sleepers and the support under each, per rail "
+                                     "seat (rail pad - half sleeper - ballast, one rail); the "
                                      "parameters may be ranges to fit to a [measurement]"),
     Section("damper", (_MODEL_KEY,), required=False,
             description="the damper at every mid-bay (absent: the bare track); its keys "
