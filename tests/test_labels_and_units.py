@@ -6,6 +6,7 @@ report) and checks it says what a railway-acoustics engineer expects.
 """
 
 import importlib.util
+import math
 import re
 import sys
 import tomllib
@@ -77,3 +78,115 @@ def test_the_support_keys_say_they_are_per_rail_seat():
     page = reference.render()
     row = next(r for r in page.splitlines() if r.startswith("| `ballast_stiffness`"))
     assert "per half sleeper" in row and "N/m" in row
+
+
+# --- figures: what each command draws --------------------------------------------------------
+
+
+def _drawn(monkeypatch, tmp_path, *argv):
+    """Run a command with --plot; return what its figure shows, per axes.
+
+    For each axes: its x and y scales, the tick labels inside the view of each log
+    axis (after drawing, as the saved image shows them) and the legend's texts.
+    """
+    import railtune.cli.common as common
+
+    seen = []
+
+    def capture(figure, target, **_):
+        figure.canvas.draw()
+        for ax in figure.axes:
+            if not ax.axison:
+                continue
+            shown = {}
+            for axis, scale, labels, (low, high), place in (
+                    ("x", ax.get_xscale(), ax.get_xticklabels(), ax.get_xlim(), 0),
+                    ("y", ax.get_yscale(), ax.get_yticklabels(), ax.get_ylim(), 1)):
+                if scale == "log":
+                    low, high = sorted((low, high))
+                    shown[axis] = [t.get_text() for t in labels if t.get_visible()
+                                   and low <= t.get_position()[place] <= high]
+            legend = ax.get_legend()
+            seen.append({"log": shown, "legend": [t.get_text() for t in legend.get_texts()]
+                         if legend else []})
+
+    monkeypatch.setattr(common, "save_figure_atomic", capture)
+    assert main([*argv, "--plot", str(tmp_path / "figure.png")]) in (0, 1)
+    assert seen
+    return seen
+
+
+COMMANDS = {
+    "receptance": ["receptance", "paper-d595-over-sleeper.toml"],
+    "decay-rate": ["decay-rate", "paper-d595-decay-rate.toml"],
+    "noise": ["noise", "paper-d595-noise-total.toml"],
+    "bloch": ["bloch", "paper-d595-infinite.toml"],
+    "solve": ["solve", "tuning/tune-d595-band-level.toml"],
+    "calibrate": ["calibrate", "calibration/site-a.toml"],
+}
+
+
+def _is_125(text):
+    """Whether a tick label is a plain number 1, 2 or 5 times a power of ten."""
+    if not re.fullmatch(r"\d+(\.\d+)?", text):  # no 10^k, no "1k", no exponent
+        return False
+    mantissa = float(text) / 10 ** math.floor(math.log10(float(text)))
+    return any(math.isclose(mantissa, m) for m in (1, 2, 5))
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_log_axis_is_labelled_at_1_2_5_steps_in_plain_numbers(command, monkeypatch,
+                                                                    tmp_path):
+    name, problem = COMMANDS[command]
+    axes = _drawn(monkeypatch, tmp_path, name, str(PROBLEMS / problem))
+    logs = [labels for ax in axes for labels in ax["log"].values()]
+    assert logs, f"{command}: no log axis"
+    for labels in logs:
+        assert len(labels) >= 2 and all(_is_125(t) for t in labels), (command, labels)
+    if command in ("receptance", "solve"):  # the paper's 50/100-2000 Hz grids
+        assert ["100", "200", "500", "1000", "2000"] == [
+            t for t in axes[-1]["log"]["x"] if float(t) >= 100]
+    if command == "bloch":  # the decay in dB/m, log too: no 10^0, 10^1
+        assert {"1", "10"} <= set(axes[0]["log"]["y"])
+
+
+def test_the_decay_rate_legend_says_with_damper_and_bare_track(monkeypatch, tmp_path):
+    (ax,) = _drawn(monkeypatch, tmp_path, "decay-rate",
+                   str(PROBLEMS / "paper-d595-decay-rate.toml"))
+    assert ax["legend"][:2] == ["with damper", "bare track"]
+
+
+def test_multi_point_receptance_legends_give_the_distance_from_the_force(monkeypatch,
+                                                                         tmp_path):
+    # paper-d595-over-sleeper: force over a sleeper, response there, at mid-bay (d/2),
+    # at the next sleeper (d) and two spacings on
+    (ax,) = _drawn(monkeypatch, tmp_path, "receptance",
+                   str(PROBLEMS / "paper-d595-over-sleeper.toml"))
+    curves = [t for t in ax["legend"] if t.startswith(("with damper", "bare track"))]
+    assert curves == [f"{design}, {where}"
+                      for where in ("point (at the force)",
+                                    "transfer 0.297 m from the force",
+                                    "transfer 0.595 m from the force",
+                                    "transfer 1.19 m from the force")
+                      for design in ("with damper", "bare track")]
+    assert not any("x = " in t for t in ax["legend"])  # no absolute positions
+
+
+def test_two_response_points_either_side_of_the_force_say_which_side():
+    import matplotlib.pyplot as plt
+
+    import railtune
+
+    problem = railtune.load_problem(PROBLEMS / "paper-d595-damped.toml")
+    x0 = problem.force_x
+    result = railtune.receptance(problem, frequency=[100.0, 200.0],
+                                 response_x=[x0 - 0.3, x0, x0 + 0.3])
+    (ax,) = result.plot().axes
+    try:
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    finally:
+        plt.close(ax.figure)
+    name = result.label
+    assert labels == [f"{name}, transfer 0.3 m from the force (x < x0)",
+                      f"{name}, point (at the force)",
+                      f"{name}, transfer 0.3 m from the force (x > x0)"]

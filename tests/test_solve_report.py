@@ -211,12 +211,12 @@ def test_report_figure_has_three_panels(result):
         tuned = levels.get_lines()[3]
         bands = result.comparison.bands
         np.testing.assert_allclose(tuned.get_ydata(), bands.level_db["tuned"])
-        # readable log-axis labels: 100, 200, 500, 1k, 2k
+        # readable log-axis labels: 100, 200, 500, 1000, 2000
         axes[0].figure.canvas.draw()
         for ax in axes:
             shown = [t.get_text() for t in ax.get_xticklabels()
                      if ax.get_xlim()[0] <= t.get_position()[0] <= ax.get_xlim()[1]]
-            assert shown == ["100", "200", "500", "1k", "2k"]
+            assert shown == ["100", "200", "500", "1000", "2000"]
     finally:
         plt.close(axes[0].figure)
 

@@ -25,7 +25,7 @@ __all__ = [
     "draw_receptance",
     "draw_solve_report",
     "draw_tuning",
-    "log_frequency_ticks",
+    "log_ticks",
     "new_axes",
     "new_report_axes",
     "ppr_undersampled",
@@ -59,32 +59,73 @@ def figure_of(ax: Any) -> Any:
 
 
 def _finish(ax: Any, xlabel: str, ylabel: str, title: str) -> Any:
+    """Label, grid and legend ``ax``; every log axis it has is labelled at 1-2-5 steps."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
+    for axis in ("x", "y"):
+        if (ax.get_xscale() if axis == "x" else ax.get_yscale()) == "log":
+            log_ticks(ax, axis)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return ax
 
 
-def log_frequency_ticks(ax: Any, axis: str = "x") -> Any:
-    """Label a log frequency axis at 1-2-5 steps (..., 100, 200, 500, 1k, 2k, ...); return ``ax``.
+STEPS = (1, 2, 5)
+"""The mantissas of a log axis's labelled ticks: 100, 200, 500, 1000, 2000, ..."""
 
-    Minor ticks stay, unlabelled, so that the grid still shows the decades.
+_FINE_STEPS = (1, 1.5, 2, 3, 4, 5, 6, 8)
+"""The mantissas used instead on an axis spanning less than two of :data:`STEPS`."""
+
+
+def _ticks_125() -> Any:
+    """Return a matplotlib locator of the 1-2-5 values in view (finer on a narrow axis)."""
+    from matplotlib.ticker import Locator
+
+    class Steps125(Locator):
+        def __call__(self) -> Any:
+            if self.axis is None:
+                return []
+            low, high = self.axis.get_view_interval()
+            return self.tick_values(low, high)
+
+        def tick_values(self, vmin: float, vmax: float) -> Any:
+            low, high = sorted((float(vmin), float(vmax)))
+            if not high > 0:
+                return []
+            low = max(low, high * 1e-12)
+            decades = range(int(np.floor(np.log10(low))), int(np.ceil(np.log10(high))) + 1)
+            ticks: list[float] = []
+            for steps in (STEPS, _FINE_STEPS):
+                ticks = [m * 10.0 ** e for e in decades for m in steps
+                         if low * (1 - 1e-9) <= m * 10.0 ** e <= high * (1 + 1e-9)]
+                if len(ticks) >= 2:
+                    break
+            return ticks
+
+    return Steps125()
+
+
+def log_ticks(ax: Any, axis: str = "x") -> Any:
+    """Label a log axis at 1-2-5 steps, as plain numbers (0.5, 1, 2, 5, 10, ...); return ``ax``.
+
+    ``100, 200, 500, 1000, 2000`` on a frequency axis in Hz, ``1, 2, 5, 10`` on a
+    decay rate in dB/m: never ``10^2``.  An axis too narrow to hold two of those
+    is labelled at 1, 1.5, 2, 3, 4, 5, 6, 8 instead.  Minor ticks stay, unlabelled,
+    so that the grid still shows the decades.
     """
-    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
-    steps = [m * 10.0 ** e for e in range(-1, 6) for m in (1, 2, 5)]
     target = ax.xaxis if axis == "x" else ax.yaxis
-    target.set_major_locator(FixedLocator(steps))
-    target.set_major_formatter(FuncFormatter(_frequency_label))
+    target.set_major_locator(_ticks_125())
+    target.set_major_formatter(FuncFormatter(_tick_label))
     target.set_minor_formatter(NullFormatter())
     return ax
 
 
-def _frequency_label(value: float, _pos: Any = None) -> str:
-    """Return ``value`` Hz as a tick label: 100, 200, 500, 1k, 2k, 12.5k."""
-    return f"{value / 1000:g}k" if value >= 1000 else f"{value:g}"
+def _tick_label(value: float, _pos: Any = None) -> str:
+    """Return a log axis's tick label: a plain number, 0.5, 1, 200, 1000, 12500."""
+    return f"{value:.6g}"
 
 
 def _mark_frequencies(ax: Any, frequencies: Any, label: str, **style: Any) -> None:
@@ -102,6 +143,29 @@ def _mark_frequencies(ax: Any, frequencies: Any, label: str, **style: Any) -> No
         ax.add_collection(marks, autolim=False)
 
 
+def _response_points(result: Any) -> list[str]:
+    """Return each response point's legend suffix: where it is, measured from the force.
+
+    ``", point (at the force)"`` or ``", transfer 0.3 m from the force"``; nothing
+    for a single point receptance.  Two points as far from the force on either
+    side say which side (``x < x0``, ``x > x0``).
+    """
+    offsets = np.asarray(result.x, dtype=float) - float(result.force_x)
+    distances = [f"{abs(o):.3g}" for o in offsets]
+    labels = []
+    for offset, distance in zip(offsets, distances, strict=True):
+        if abs(offset) < 5e-4:  # within half a millimetre: the driving point
+            labels.append(", point (at the force)")
+            continue
+        side = ""
+        if distances.count(distance) > 1:
+            side = " (x < x0)" if offset < 0 else " (x > x0)"
+        labels.append(f", transfer {distance} m from the force{side}")
+    if labels == [", point (at the force)"]:
+        return [""]
+    return labels
+
+
 def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | None = None,
                     natural_hz: Any = None, title: str = "") -> Any:
     """Draw receptance magnitude (dB re 1 m/N) against log frequency; return ``ax``.
@@ -112,7 +176,8 @@ def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | N
         Where to draw.
     result : railtune.analysis.results.ReceptanceResult
         The receptance, one curve per response point: ``20 log10 |alpha|``;
-        labelled "with damper" when ``bare`` is given.
+        labelled "with damper" when ``bare`` is given, and each point by its
+        distance from the force (:func:`_response_points`).
     bare : ReceptanceResult, optional
         The bare track's receptance at the same points, drawn dashed.
     ppr_hz : float, optional
@@ -123,10 +188,8 @@ def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | N
     title : str
         Axes title (default: the force position).
     """
-    several = result.x.size > 1
     name = "with damper" if bare is not None else result.label
-    for j, x in enumerate(result.x):
-        where = f" at x = {x:.3f} m" if several else ""
+    for j, where in enumerate(_response_points(result)):
         line, = ax.semilogx(result.frequency, result.magnitude_db()[:, j],
                             label=f"{name}{where}")
         if bare is not None:
@@ -141,7 +204,6 @@ def draw_receptance(ax: Any, result: Any, *, bare: Any = None, ppr_hz: float | N
                           "damper natural frequencies "
                           + ", ".join(f"{f:.0f}" for f in natural_hz) + " Hz",
                           colors="tab:red", linestyles="-.", alpha=0.6)
-    log_frequency_ticks(ax)
     return _finish(ax, "Frequency (Hz)", "Receptance magnitude (dB re 1 m/N)",
                    title or f"Receptance, force at x0 = {result.force_x:.3f} m")
 
@@ -154,13 +216,15 @@ def draw_decay_rate(ax: Any, result: Any, *, bare: Any = None, title: str = "") 
     ax : matplotlib.axes.Axes
         Where to draw.
     result : railtune.analysis.results.DecayRateResult
-        The decay rate per band (EN 15461).
+        The decay rate per band (EN 15461); labelled "with damper" when
+        ``bare`` is given, else by its label.
     bare : DecayRateResult, optional
-        The bare track's decay rate, drawn dashed.
+        The bare track's decay rate, drawn dashed, labelled "bare track".
     title : str
         Axes title.
     """
-    ax.semilogx(result.band, result.decay_rate, "o-", label=result.label or "track")
+    name = "with damper" if bare is not None else result.label or "track"
+    ax.semilogx(result.band, result.decay_rate, "o-", label=name)
     if bare is not None:
         ax.semilogx(bare.band, bare.decay_rate, "s--", alpha=0.7, label="bare track")
     has = ~np.isnan(result.iso3095_limit)
@@ -168,8 +232,7 @@ def draw_decay_rate(ax: Any, result: Any, *, bare: Any = None, title: str = "") 
         ax.step(result.band[has], result.iso3095_limit[has], where="mid", color="k", lw=1,
                 label="EN ISO 3095 vertical limit (transcribed)")
     ax.set_yscale("log")
-    ax.set_xticks(result.band, [f"{b:g}" for b in result.band], rotation=90, fontsize=7)
-    ax.minorticks_off()
+    _band_axis(ax, result.band)
     return _finish(ax, "One-third-octave band (Hz)", "Track decay rate (dB/m)",
                    title or "Track decay rate (EN 15461)")
 
@@ -230,8 +293,7 @@ def draw_tuning(ax: Any, result: Any, *, band: tuple[float, float] | None = None
     """
     designs = _designs(result)
     several = result.after.x.size > 1
-    for j, x in enumerate(result.after.x):
-        where = f" at x = {x:.3f} m" if several else ""
+    for j, where in enumerate(_response_points(result.after)):
         for name, rec in designs.items():
             label, style = _DESIGN_STYLES[name]
             ax.semilogx(rec.frequency, rec.magnitude_db()[:, j],
@@ -255,7 +317,6 @@ def draw_tuning(ax: Any, result: Any, *, band: tuple[float, float] | None = None
                           "tuned damper natural frequencies "
                           + ", ".join(f"{n:.0f}" for n in natural) + " Hz",
                           colors="tab:red", linestyles="-.", alpha=0.6)
-    log_frequency_ticks(ax)
     return _finish(ax, "Frequency (Hz)", "Receptance magnitude (dB re 1 m/N)",
                    title or result.problem)
 
@@ -276,9 +337,8 @@ def band_levels(receptance: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _band_axis(ax: Any, bands: Any) -> None:
-    """Put one-third-octave bands on a log x axis, labelled at 1-2-5 steps."""
+    """Put one-third-octave bands on a log x axis (labelled at 1-2-5 steps by :func:`_finish`)."""
     ax.set_xscale("log")
-    log_frequency_ticks(ax)
     if len(bands):
         ax.set_xlim(bands[0] / 1.15, bands[-1] * 1.15)
 
@@ -425,8 +485,7 @@ def draw_noise(ax: Any, result: Any, *, title: str = "") -> Any:
             ax.semilogx(result.band, result.sound_power_bare_db[s] + result.a_weighting_db,
                         "s--", ms=3, color=line.get_color(), alpha=0.7,
                         label=f"{speed:g} km/h, bare: {result.level_a_bare[s]:.1f} dB(A)")
-    ax.set_xticks(result.band, [f"{b:g}" for b in result.band], rotation=90, fontsize=7)
-    ax.minorticks_off()
+    _band_axis(ax, result.band)
     return _finish(ax, "One-third-octave band (Hz)",
                    "A-weighted rail sound power level (dB(A) re 1 pW)",
                    title or f"Rolling noise of the rail: {result.label}")
@@ -471,8 +530,7 @@ def draw_noise_sources(ax: Any, result: Any, speed_index: int, *, title: str = "
         if level_bare is not None and total_bare is not None:
             ax.semilogx(result.band, level_bare[s] + a, "s--", ms=3, lw=width, alpha=0.7,
                         color=SOURCE_STYLE[name], label=f"{name} bare: {total_bare[s]:.1f} dB(A)")
-    ax.set_xticks(result.band, [f"{b:g}" for b in result.band], rotation=90, fontsize=7)
-    ax.minorticks_off()
+    _band_axis(ax, result.band)
     change = (f", total change {result.delta_a_total[s]:+.1f} dB(A)"
               if result.delta_a_total is not None else "")
     return _finish(ax, "One-third-octave band (Hz)",
@@ -501,7 +559,7 @@ def draw_calibration(axes: Any, fit: Any, limit: Any) -> Any:
         if bands:
             ax.step(bands, [limit[b] for b in bands], where="mid", color="k", lw=1,
                     label="EN ISO 3095 vertical limit (transcribed)")
-        _finish(log_frequency_ticks(ax), "One-third-octave band (Hz)", "Track decay rate (dB/m)",
+        _finish(ax, "One-third-octave band (Hz)", "Track decay rate (dB/m)",
                 f"Decay rate: rms residual {fit.rms_db['decay_rate']:.2f} dB")
     if fit.receptance_frequency is not None:
         ax = axes.pop(0)
@@ -510,5 +568,5 @@ def draw_calibration(axes: Any, fit: Any, limit: Any) -> Any:
         ax.semilogx(fit.receptance_frequency, level, ".", ms=3, label="measured")
         ax.semilogx(fit.receptance_frequency, 20 * np.log10(np.abs(fit.receptance_fitted)),
                     "-", label="fitted model")
-        _finish(log_frequency_ticks(ax), "Frequency (Hz)", "Point receptance (dB re 1 m/N)",
+        _finish(ax, "Frequency (Hz)", "Point receptance (dB re 1 m/N)",
                 f"Receptance: rms residual {fit.rms_db['receptance']:.2f} dB")
