@@ -55,6 +55,7 @@ _EXPORTS: dict[str, str] = {
     "decay_rate": "railtune.analysis.compute",
     "pinned_pinned_frequency": "railtune.analysis.compute",
     "ppr_frequency": "railtune.analysis.compute",
+    "ppr_width": "railtune.analysis.compute",
     "receptance": "railtune.analysis.compute",
     "NoiseResult": "railtune.analysis.noise.result",
     "NoiseSpec": "railtune.analysis.noise.model",
@@ -105,6 +106,7 @@ __all__ = [
     "paper_eq39_stiffnesses",
     "pinned_pinned_frequency",
     "ppr_frequency",
+    "ppr_width",
     "receptance",
     "rolling_noise",
     "solve",
@@ -132,6 +134,7 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
         decay_rate,
         pinned_pinned_frequency,
         ppr_frequency,
+        ppr_width,
         receptance,
     )
     from railtune.analysis.noise.model import NoiseSpec, rolling_noise

@@ -190,3 +190,43 @@ def test_two_response_points_either_side_of_the_force_say_which_side():
     assert labels == [f"{name}, transfer 0.3 m from the force (x < x0)",
                       f"{name}, point (at the force)",
                       f"{name}, transfer 0.3 m from the force (x > x0)"]
+
+
+# --- the pinned-pinned resonance's width ---------------------------------------------------
+
+
+@pytest.mark.parametrize("eta", [0.0, 0.01])
+def test_the_ppr_width_is_the_half_power_band_of_the_bare_receptance(eta):
+    import dataclasses
+
+    import numpy as np
+
+    import railtune
+
+    track = railtune.load_problem(PROBLEMS / "paper-d595-bare.toml").track
+    track = dataclasses.replace(track, rail=dataclasses.replace(track.rail, loss_factor=eta))
+    width = railtune.ppr_width(track)
+    # the band of a 5 mHz scan where |alpha|^2 stays above half its peak
+    f = np.arange(960.0, 1010.0, 0.005)
+    power = np.abs(track.receptance(f, track.centre_mid_bay, track.centre_mid_bay)[:, 0]) ** 2
+    above = f[power >= power.max() / 2]
+    assert width == pytest.approx(above[-1] - above[0], abs=0.01)
+    # the rail's damping makes the width: no loss factor 0.43 Hz, 0.01 about 18 Hz
+    assert width == pytest.approx(0.43 if eta == 0 else 17.8, rel=0.05)
+
+
+@pytest.mark.parametrize("eta", [0.0, 0.02])
+def test_the_ppr_note_gives_the_width_and_only_when_the_grid_misses_it(eta, monkeypatch,
+                                                                     tmp_path):
+    # 381 lines 100-2000 Hz: 5 Hz apart
+    text = (PROBLEMS / "tuning" / "tune-d595-band-level.toml").read_text()
+    assert "\nloss_factor = 0.0\n" in text
+    path = tmp_path / "tune.toml"
+    path.write_text(text.replace("\nloss_factor = 0.0\n", f"\nloss_factor = {eta}\n"))
+    axes = _drawn(monkeypatch, tmp_path, "solve", str(path))
+    notes = [t for ax in axes for t in ax["legend"] if t.startswith("note:")]
+    if eta == 0:  # 0.43 Hz wide: missed by 5 Hz lines
+        assert notes == ["note: 5 Hz lines under-sample the bare track's\nPPR, 0.43 Hz wide "
+                         "at half power: its peak is drawn too low"]
+    else:  # 37 Hz wide: resolved, no note (and never a "~2 Hz")
+        assert notes == []

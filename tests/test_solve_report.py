@@ -205,7 +205,7 @@ def test_report_figure_has_three_panels(result):
         assert "pinned-pinned resonance (bare) 982 Hz" in labels
         natural = ", ".join(f"{f:.0f}" for f in result.natural_frequencies_hz)
         assert f"tuned damper natural frequencies {natural} Hz" in labels
-        # 60 lines over 100-2000 Hz are 32 Hz apart: the ~2 Hz wide bare PPR is missed
+        # 60 lines over 100-2000 Hz are 32 Hz apart: the 0.43 Hz wide bare PPR is missed
         assert any(t.startswith("note: 32.2 Hz lines under-sample the bare") for t in labels)
         # the band levels are those of the comparison record over the objective band
         tuned = levels.get_lines()[3]
@@ -237,9 +237,11 @@ def test_plot_on_one_axes_draws_the_receptance_panel(result):
 def test_ppr_undersampled_by_a_coarse_grid():
     from railtune.analysis.plotting import ppr_undersampled
 
-    assert ppr_undersampled(np.arange(100.0, 2000.0, 5.0), 982.0) == 5.0
-    assert ppr_undersampled(np.arange(100.0, 2000.0, 0.5), 982.0) is None
-    assert ppr_undersampled(np.arange(100.0, 500.0, 5.0), 982.0) is None  # off the grid
+    assert ppr_undersampled(np.arange(100.0, 2000.0, 5.0), 982.0, 2.0) == 5.0
+    assert ppr_undersampled(np.arange(100.0, 2000.0, 0.5), 982.0, 2.0) is None
+    assert ppr_undersampled(np.arange(100.0, 2000.0, 0.5), 982.0, 0.4) == 0.5
+    assert ppr_undersampled(np.arange(100.0, 500.0, 5.0), 982.0, 2.0) is None  # off the grid
+    assert ppr_undersampled(np.arange(100.0, 2000.0, 5.0), 982.0, None) is None  # unknown
 
 
 def test_solve_plot_of_a_short_track_says_why_there_is_no_decay_rate(problems_dir, tmp_path,

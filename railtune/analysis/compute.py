@@ -14,7 +14,8 @@ from railtune.model.case import Case
 from railtune.model.rail import Rail
 from railtune.model.track import Track
 
-__all__ = ["HasCase", "decay_rate", "pinned_pinned_frequency", "ppr_frequency", "receptance"]
+__all__ = ["HasCase", "decay_rate", "pinned_pinned_frequency", "ppr_frequency", "ppr_width",
+           "receptance"]
 
 
 @runtime_checkable
@@ -168,3 +169,57 @@ def ppr_frequency(track: Track, resolution: float = 1.0) -> float:
     bare = track.bare()
     mag = np.abs(bare.receptance(grid, bare.centre_mid_bay, bare.centre_mid_bay)[:, 0])
     return float(grid[np.argmax(mag)])
+
+
+def ppr_width(track: Track, ppr_hz: float | None = None) -> float | None:
+    """Return the half-power width of the bare track's pinned-pinned resonance, Hz.
+
+    The band around the peak of the bare track's centre mid-bay point receptance
+    within which ``|alpha|^2`` stays above half its peak (the -3 dB points), found
+    on the receptance itself.  At the PPR the rail bends between supports that
+    hardly move, so its width is mostly the rail's own damping, ``eta f_pp`` for a
+    loss factor ``eta`` on E and G, plus what the pads and sleepers take out: on
+    the paper's track (``loss_factor = 0``) about 2 Hz at 982 Hz, with a rail loss
+    factor of 0.02 about 20 Hz.
+
+    Parameters
+    ----------
+    track : Track
+        The track; its damper, if any, is left out.
+    ppr_hz : float, optional
+        The PPR, Hz (default :func:`ppr_frequency`), refined here to its peak.
+
+    Returns
+    -------
+    float or None
+        The width, Hz; None when the receptance does not fall 3 dB on both sides
+        within +-25 % of :func:`pinned_pinned_frequency` (no distinct resonance).
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    bare = track.bare()
+    x = bare.centre_mid_bay
+    f_pp = pinned_pinned_frequency(track.rail, track.spacing)
+    centre = ppr_frequency(track) if ppr_hz is None else float(ppr_hz)
+
+    def power(f: float) -> float:
+        return float(np.abs(bare.receptance(np.array([f]), x, x)[0, 0]) ** 2)
+
+    peak_at = minimize_scalar(lambda f: -power(f), bounds=(centre - 1.0, centre + 1.0),
+                              method="bounded", options={"xatol": 1e-4}).x
+    half = power(peak_at) / 2
+
+    def edge(direction: float) -> float | None:
+        limit = f_pp * (1 + 0.25 * direction)
+        step, inner = 0.01, peak_at
+        while True:
+            outer = peak_at + direction * step
+            if direction * (outer - limit) > 0:
+                return None
+            if power(outer) < half:
+                return float(brentq(lambda f: power(f) - half, min(inner, outer),
+                                    max(inner, outer), xtol=1e-4))
+            inner, step = outer, step * 1.5
+
+    lower, upper = edge(-1.0), edge(1.0)
+    return None if lower is None or upper is None else upper - lower

@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "PPR_WIDTH_HZ",
     "band_levels",
     "draw_band_levels",
     "draw_bloch",
@@ -237,22 +236,19 @@ def draw_decay_rate(ax: Any, result: Any, *, bare: Any = None, title: str = "") 
                    title or "Track decay rate (EN 15461)")
 
 
-PPR_WIDTH_HZ = 2.0
-"""About the half-power width of the bare track's pinned-pinned resonance, Hz: a grid
-coarser than half of it there draws the bare PPR lower than it is."""
-
-
-def ppr_undersampled(frequency: Any, ppr_hz: float) -> float | None:
+def ppr_undersampled(frequency: Any, ppr_hz: float, width_hz: float | None) -> float | None:
     """Return the grid's line spacing at ``ppr_hz`` (Hz) if it under-samples the PPR, else None.
 
-    The spacing counts as too coarse above half of :data:`PPR_WIDTH_HZ`.
+    The spacing counts as too coarse above half of the PPR's half-power width
+    ``width_hz`` (:func:`railtune.analysis.compute.ppr_width`); an unknown width
+    (None) is not judged.
     """
     f = np.asarray(frequency, dtype=float)
-    if f.size < 2 or not f[0] <= ppr_hz <= f[-1]:
+    if width_hz is None or f.size < 2 or not f[0] <= ppr_hz <= f[-1]:
         return None
     i = int(np.clip(np.searchsorted(f, ppr_hz), 1, f.size - 1))
     spacing = float(f[i] - f[i - 1])
-    return spacing if spacing > PPR_WIDTH_HZ / 2 else None
+    return spacing if spacing > width_hz / 2 else None
 
 
 _DESIGN_STYLES = {  # label and line style of each design of a solve
@@ -277,7 +273,8 @@ def draw_tuning(ax: Any, result: Any, *, band: tuple[float, float] | None = None
     The bare track, the reference damper (when the problem has one), the start
     and the tuned design; the bare track's pinned-pinned resonance and the tuned
     damper's natural frequencies are marked, and a note says when the grid is too
-    coarse to resolve the bare PPR (:func:`ppr_undersampled`).
+    coarse to resolve the bare PPR, giving its half-power width
+    (:func:`ppr_undersampled`).
 
     Parameters
     ----------
@@ -306,10 +303,12 @@ def draw_tuning(ax: Any, result: Any, *, band: tuple[float, float] | None = None
     if ppr is not None:
         _mark_frequencies(ax, [ppr], f"pinned-pinned resonance (bare) {ppr:.0f} Hz",
                           colors="grey", linestyles=":")
-        spacing = ppr_undersampled(result.after.frequency, ppr)
-        if spacing is not None:  # in the legend, which never sits on the curves
+        width = getattr(result.comparison, "ppr_width_hz", None)
+        spacing = ppr_undersampled(result.after.frequency, ppr, width)
+        if spacing is not None and width is not None:  # in the legend, off the curves
+            wide = (f"{width:.2g} Hz wide" if width >= 0.01 else "narrower than 0.01 Hz")
             ax.plot([], [], " ", label=f"note: {spacing:.3g} Hz lines under-sample the bare "
-                    f"track's\n~{PPR_WIDTH_HZ:g} Hz wide PPR: its peak is drawn too low")
+                    f"track's\nPPR, {wide} at half power: its peak is drawn too low")
     natural = result.natural_frequencies_hz
     if natural:
         f = result.after.frequency

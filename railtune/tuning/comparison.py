@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from railtune.analysis.bands import band_energy, third_octave_bands
-from railtune.analysis.compute import ppr_frequency
+from railtune.analysis.compute import ppr_frequency, ppr_width
 from railtune.analysis.decay import (
     ISO3095_VERTICAL_LIMIT,
     decay_rate_result,
@@ -287,6 +287,11 @@ class Comparison:
     ppr_hz : float
         The bare track's pinned-pinned resonance, Hz
         (:func:`railtune.analysis.compute.ppr_frequency`).
+    ppr_width_hz : float or None
+        Its half-power width, Hz (:func:`railtune.analysis.compute.ppr_width`):
+        a grid coarser than half of it draws the bare PPR too low.  None when
+        the bare receptance has no distinct PPR peak, and in a record written
+        before it was kept (absent from the JSON then).
     receptance : dict of str to ReceptanceResult
         Per design, the receptance of the first scenario at its response points
         on its grid (not in the JSON).
@@ -298,6 +303,7 @@ class Comparison:
     designs: dict[str, DesignRecord]
     bands: BandComparison
     ppr_hz: float
+    ppr_width_hz: float | None = field(default=None, metadata=OMIT_EMPTY)
     receptance: dict[str, ReceptanceResult] = field(default_factory=dict,
                                                      metadata=NOT_RECORDED)
     decay: dict[str, DecayRateResult] = field(default_factory=dict, metadata=NOT_RECORDED)
@@ -410,6 +416,7 @@ def compare(spec: TuningSpec, dampers: dict[str, Damper | None],
     def gain(against: str) -> tuple[float, ...]:
         return tuple(a - t for a, t in zip(level[against], level["tuned"], strict=True))
 
+    ppr = ppr_frequency(case.track)
     return Comparison(
         designs={n: _design(spec, dampers[n], known[n]) for n in names},
         bands=BandComparison(
@@ -417,7 +424,8 @@ def compare(spec: TuningSpec, dampers: dict[str, Damper | None],
             insertion_gain_vs_reference_db=gain("reference") if "reference" in names else None,
             decay_rate_db_per_m=rates, iso3095_limit_db_per_m=limit, below_limit_hz=below,
             sound_power_a_db=power, noise_speed_kmh=speed),
-        ppr_hz=ppr_frequency(case.track),
+        ppr_hz=ppr,
+        ppr_width_hz=ppr_width(case.track, ppr),
         receptance={n: receptance[n] for n in names},
         decay=decay,
     )
