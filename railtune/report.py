@@ -6,14 +6,17 @@ HTML file that needs nothing else: the style sheet and the few lines of script
 are inline and the figures are embedded as base64 PNG, so the page can be
 mailed or archived as it is.  It holds
 
-- the summary table, every column of ``summary.csv``, sortable by clicking a
-  column header (numbers by value, empty cells last);
+- the summary table, every column of ``summary.csv`` headed in words with its
+  units (:data:`HEADINGS`; the CSV name in the header's tooltip) and, after the
+  objective, its improvement over the bare track, sortable by clicking a column
+  header (numbers by value, empty cells last);
 - the objectives compared across runs: one row per problem, one column per
   objective kind, the tuned objective value of each run (what
   ``railtune batch --objectives`` produces), with the objective band beside each
   value so that values over different bands are not read as comparable;
-- each run: status, objective, damper, natural frequencies, the variables that
-  ended on a bound, and its figure (:meth:`railtune.tuning.solve.SolveResult.plot`,
+- each run: status, objective and its improvement over the bare track (and the
+  reference damper), damper, natural frequencies, the variables that ended on a
+  bound, and its figure (:meth:`railtune.tuning.solve.SolveResult.plot`,
   drawn by the batch: the receptances it shows are not in the JSON).
 
 The page is written atomically, with the permissions the umask gives any new
@@ -32,8 +35,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from railtune.batch import read_record
-from railtune.core.display import show_quantity
+from railtune.batch import RunRecord, read_record
+from railtune.core.display import show_number, show_quantity
 from railtune.core.errors import RailtuneError
 from railtune.core.files import write_text_atomic
 from railtune.optim.status import SUCCEEDED
@@ -41,10 +44,53 @@ from railtune.optim.status import SUCCEEDED
 if TYPE_CHECKING:
     from railtune.model.dampers import Damper
 
-__all__ = ["REPORT_NAME", "render_report", "report_target", "write_report"]
+__all__ = ["HEADINGS", "IMPROVEMENT_HEADING", "REPORT_NAME", "render_report", "report_target",
+           "write_report"]
 
 REPORT_NAME = "report.html"
 """The report's file name in the batch folder when no other output is given."""
+
+HEADINGS = {
+    "run": "run",
+    "problem": "problem",
+    "objective_kind": "objective",
+    "status": "status",
+    "objective_value": "objective value",
+    "objective_units": "objective units",
+    "objective_band_hz": "objective band (Hz)",
+    "metrics_band_hz": "metrics band (Hz)",
+    "peak_m_per_n": "peak receptance (m/N)",
+    "band_average_m_per_n": "rms receptance over the band (m/N)",
+    "band_level_db": "band level (dB re 1 m/N)",
+    "decay_rate_db_per_m": "mean decay rate (dB/m)",
+    "noise_band_hz": "noise bands (Hz)",
+    "noise_speeds_kmh": "train speeds (km/h)",
+    "noise_sources": "noise sources",
+    "noise_dba": "L_WA (dB(A) re 1 pW)",
+    "noise_change_dba": "L_WA change from the bare track (dB(A))",
+    "noise_rail_dba": "rail L_WA (dB(A) re 1 pW)",
+    "noise_rail_change_dba": "rail L_WA change from the bare track (dB(A))",
+    "noise_sleeper_dba": "sleeper L_WA (dB(A) re 1 pW)",
+    "noise_wheel_dba": "wheel L_WA (dB(A) re 1 pW)",
+    "natural_frequencies_hz": "natural frequencies (Hz)",
+    "natural_frequency_low_hz": "lowest natural frequency (Hz)",
+    "natural_frequency_high_hz": "highest natural frequency (Hz)",
+    "at_bound": "on a bound",
+    "iterations": "IPOPT iterations",
+    "seconds": "time (s)",
+    "file": "problem file",
+    "error": "error",
+}
+"""The summary table's heading of each ``summary.csv`` column: words, with units.
+
+Receptances in m/N, levels in dB with their reference, frequencies in Hz; a
+column this railtune does not know (a newer summary's) is headed by its name."""
+
+IMPROVEMENT_HEADING = "improvement over the bare track"
+"""The heading of the column the report adds after the objective's: the run's
+``objective.improvement["bare"]`` with its units (positive: better), from its record."""
+
+_IMPROVED_OVER = {"bare": "the bare track", "reference": "the reference damper"}
 
 
 _STYLE = """
@@ -111,7 +157,14 @@ def _shown(text: str) -> str:
 
 
 def _cell(text: str) -> str:
-    """Return a table cell: numbers shown short, sorted by their full value (``data-value``)."""
+    """Return a table cell: numbers shown short, sorted by their full value (``data-value``).
+
+    A list of numbers (``189.8;628.3``, the natural frequencies) is shown short too.
+    """
+    parts = text.split(";")
+    if len(parts) > 1 and all(_number(p) is not None for p in parts):
+        return (f'<td class="text" title="{_text(text)}">'
+                f'{_text("; ".join(_shown(p) for p in parts))}</td>')
     if _number(text) is None:
         return f'<td class="text">{_text(text)}</td>'
     return f'<td data-value="{_text(text)}" title="{_text(text)}">{_text(_shown(text))}</td>'
@@ -146,21 +199,57 @@ def _figure(folder: Path, run: str) -> str | None:
     return base64.b64encode(data).decode("ascii")
 
 
-def _summary_table(columns: Sequence[str], rows: Sequence[dict[str, str]]) -> str:
-    head = "".join(f'<th scope="col">{_text(c)}</th>' for c in columns)
+def _improvement(record: RunRecord | None, over: str = "bare") -> tuple[float, str] | None:
+    """Return the tuned objective's improvement over ``over`` and its units, if recorded."""
+    result = None if record is None else record.result
+    if result is None or over not in result.objective.improvement:
+        return None
+    return result.objective.improvement[over], result.objective.improvement_units
+
+
+def _improvement_text(found: tuple[float, str]) -> str:
+    value, units = found
+    return f"{show_number(value, units)} {units}"
+
+
+def _summary_table(columns: Sequence[str], rows: Sequence[dict[str, str]],
+                   records: dict[str, RunRecord | None]) -> str:
+    """Return the summary table: headings in words, the improvement after the objective."""
+    after = "objective_units" if "objective_units" in columns else columns[-1]
+    shown = [*columns[:columns.index(after) + 1], "", *columns[columns.index(after) + 1:]]
+
+    def heading(column: str) -> str:
+        if not column:
+            return (f'<th scope="col" data-column="improvement_bare">'
+                    f"{_text(IMPROVEMENT_HEADING)}</th>")
+        return (f'<th scope="col" data-column="{_text(column)}" title="{_text(column)}">'
+                f"{_text(HEADINGS.get(column, column))}</th>")
+
+    def cell(row: dict[str, str], column: str) -> str:
+        if column == "run":
+            return (f'<td class="text"><a href="#run-{_text(row[column])}">'
+                    f"{_text(row[column])}</a></td>")
+        if not column:
+            found = _improvement(records.get(row["run"]))
+            if found is None:
+                return '<td class="text"></td>'
+            return (f'<td class="improvement" data-value="{found[0]!r}" title="{found[0]!r}">'
+                    f"{_text(_improvement_text(found))}</td>")
+        return _cell(row.get(column) or "")
+
+    head = "".join(heading(c) for c in shown)
     body = []
     for row in rows:
         failed = "" if row.get("status") in SUCCEEDED else ' class="failed"'
-        cells = "".join(_cell(row.get(c) or "") if c != "run" else
-                        f'<td class="text"><a href="#run-{_text(row[c])}">{_text(row[c])}</a></td>'
-                        for c in columns)
+        cells = "".join(cell(row, c) for c in shown)
         body.append(f'<tr{failed} data-run="{_text(row.get("run", ""))}">{cells}</tr>')
     return (f'<div class="scroll"><table id="summary" class="sortable"><thead><tr>{head}</tr>'
             f'</thead><tbody>{"".join(body)}</tbody></table></div>')
 
 
-def _objectives_table(rows: Sequence[dict[str, str]]) -> str:
-    """Each problem's tuned objective value per objective kind, with band and units."""
+def _objectives_table(rows: Sequence[dict[str, str]],
+                      records: dict[str, RunRecord | None]) -> str:
+    """Each problem's tuned objective value per objective kind, with band, units and gain."""
     kinds: dict[str, str] = {}
     problems: dict[str, dict[str, dict[str, str]]] = {}
     for row in rows:
@@ -188,9 +277,12 @@ def _objectives_table(rows: Sequence[dict[str, str]]) -> str:
             else:
                 band = run.get("objective_band_hz") or ""
                 status = "" if run.get("status") in SUCCEEDED else f" ({run.get('status')})"
+                found = _improvement(records.get(run["run"]))
+                gain = ("" if found is None else
+                        f"; {_text(_improvement_text(found))} better than bare")
                 cells.append(f'<td data-value="{value!r}" title="{value!r}">{value:.4g}'
-                             f'{_text(status)}<br><span class="note">{_text(band)} Hz</span>'
-                             f'</td>')
+                             f'{_text(status)}<br><span class="note">{_text(band)} Hz'
+                             f"{gain}</span></td>")
         body.append(f'<tr>{"".join(cells)}</tr>')
     return (f'<table id="objectives" class="sortable"><thead><tr>{head}</tr></thead>'
             f'<tbody>{"".join(body)}</tbody></table>')
@@ -212,9 +304,8 @@ def _damper_text(damper: Damper) -> str:
     return ", ".join(parts)
 
 
-def _run_section(folder: Path, row: dict[str, str]) -> str:
+def _run_section(folder: Path, row: dict[str, str], record: RunRecord | None) -> str:
     run = row["run"]
-    record = read_record(folder / f"{run}.json")
     result = None if record is None else record.result
     parts = [f'<section class="run" id="run-{_text(run)}"><h3>{_text(run)}</h3>',
              f'<p>status <b>{_text(row.get("status", ""))}</b>']
@@ -224,6 +315,13 @@ def _run_section(folder: Path, row: dict[str, str]) -> str:
                      f'{_text(_shown(row["objective_value"]))} '
                      f'{_text(row.get("objective_units", ""))}')
     parts.append("</p>")
+    gains = [(over, found) for over in _IMPROVED_OVER
+             if (found := _improvement(record, over)) is not None]
+    if gains:  # as the solve summary says it (positive: better)
+        parts.append('<p class="improvement">improvement of the objective over '
+                     + "; over ".join(f"{_text(_IMPROVED_OVER[over])}: "
+                                      f"{_text(_improvement_text(found))}"
+                                      for over, found in gains) + "</p>")
     if result is not None:
         parts.append(f"<p>damper: {_text(_damper_text(result.damper))}</p>")
     if row.get("natural_frequencies_hz"):
@@ -263,6 +361,7 @@ def render_report(folder: str | os.PathLike) -> str:
     """
     folder = Path(folder)
     columns, rows = _read_summary(folder)
+    records = {row["run"]: read_record(folder / f"{row['run']}.json") for row in rows}
     failed = sum(r.get("status") not in SUCCEEDED for r in rows)
     when = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     title = f"railtune batch report: {folder.resolve().name}"
@@ -270,12 +369,14 @@ def render_report(folder: str | os.PathLike) -> str:
         f"<h1>{_text(title)}</h1>",
         f'<p>{len(rows)} runs, {failed} failed; from {_text(folder)}/summary.csv, {when}. '
         "Click a column header to sort.</p>",
-        "<h2>Summary</h2>", _summary_table(columns, rows),
+        "<h2>Summary</h2>", _summary_table(columns, rows, records),
         "<h2>Objectives compared</h2>",
         '<p class="note">The tuned objective value of each problem under each objective kind '
-        "(worst or mean over its scenarios, as the problem says), with its band.</p>",
-        _objectives_table(rows),
-        "<h2>Runs</h2>", *(_run_section(folder, row) for row in rows),
+        "(worst or mean over its scenarios, as the problem says), with its band and its "
+        "improvement over the bare track (positive: better; a level's difference in dB, a "
+        "receptance's ratio in dB, a decay rate's increase in dB/m).</p>",
+        _objectives_table(rows, records),
+        "<h2>Runs</h2>", *(_run_section(folder, row, records[row["run"]]) for row in rows),
     ]
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{_text(title)}</title><style>{_STYLE}</style></head><body>"

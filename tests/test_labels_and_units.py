@@ -230,3 +230,88 @@ def test_the_ppr_note_gives_the_width_and_only_when_the_grid_misses_it(eta, monk
                          "at half power: its peak is drawn too low"]
     else:  # 37 Hz wide: resolved, no note (and never a "~2 Hz")
         assert notes == []
+
+
+# --- the batch report -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_batch(tmp_path_factory):
+    """Return the folder of a batch of one small problem under two objective kinds."""
+    from railtune.batch import run_batch
+
+    folder = tmp_path_factory.mktemp("problems")
+    text = (PROBLEMS / "tuning" / "tune-d595-band-average.toml").read_text()
+    text = re.sub(r"^sleepers = \d+", "sleepers = 30", text, flags=re.M)
+    text = re.sub(r"^count = \d+.*$", "count = 40", text, flags=re.M)
+    (folder / "small.toml").write_text(text)
+    out = tmp_path_factory.mktemp("batch") / "out"
+    report = run_batch([folder], out, objectives=["peak", "band-level"], workers=1,
+                       progress=False, figures=False)
+    assert [r.status for r in report.records] == ["optimal", "optimal"]
+    return out
+
+
+def _summary_cells(page):
+    """Return the summary table's headings and its rows' cells (texts), from the HTML."""
+    from html.parser import HTMLParser
+
+    class Table(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.inside, self.cell, self.head, self.rows = False, None, [], []
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "table":
+                self.inside = dict(attrs).get("id") == "summary"
+            elif self.inside and tag == "tr":
+                self.rows.append([])
+            elif self.inside and tag in ("th", "td"):
+                self.cell = ""
+
+        def handle_data(self, data):
+            if self.cell is not None:
+                self.cell += data
+
+        def handle_endtag(self, tag):
+            if tag == "table":
+                self.inside = False
+            elif self.inside and tag in ("th", "td"):
+                (self.head if tag == "th" else self.rows[-1]).append(self.cell)
+                self.cell = None
+
+    table = Table()
+    table.feed(page)
+    return table.head, [r for r in table.rows if r]
+
+
+def test_the_report_heads_its_columns_in_words_with_units(small_batch):
+    from railtune.batch import SUMMARY_COLUMNS
+    from railtune.report import HEADINGS, IMPROVEMENT_HEADING, render_report
+
+    assert set(HEADINGS) == set(SUMMARY_COLUMNS)  # every column has its words
+    head, _ = _summary_cells(render_report(small_batch))
+    assert not [h for h in head if "_" in h.replace("L_WA", "")]  # no code names
+    for heading in ("peak receptance (m/N)", "band level (dB re 1 m/N)",
+                    "L_WA (dB(A) re 1 pW)", "mean decay rate (dB/m)",
+                    "objective band (Hz)", "lowest natural frequency (Hz)", "time (s)",
+                    IMPROVEMENT_HEADING):
+        assert heading in head, heading
+    assert head.index(IMPROVEMENT_HEADING) == head.index("objective units") + 1
+
+
+def test_the_report_shows_each_runs_improvement_over_the_bare_track(small_batch):
+    from railtune.batch import read_record
+    from railtune.core.display import show_number
+    from railtune.report import IMPROVEMENT_HEADING, render_report
+
+    page = render_report(small_batch)
+    head, rows = _summary_cells(page)
+    column = head.index(IMPROVEMENT_HEADING)
+    for row in rows:
+        objective = read_record(small_batch / f"{row[0]}.json").result.objective
+        units = objective.improvement_units
+        shown = f"{show_number(objective.improvement['bare'], units)} {units}"
+        assert units == "dB" and row[column] == shown
+        assert f"improvement of the objective over the bare track: {shown}" in page
+        assert f"{shown} better than bare" in page  # the objectives compared

@@ -184,7 +184,7 @@ def test_the_report_renders_in_a_real_browser(batch_out, browser):
     # sorting: click objective_value, numbers by value, empty cells last; again to reverse
     header = browser.execute_script(
         "return Array.from(document.querySelectorAll('#summary th'))"
-        ".findIndex(h => h.textContent === 'objective_value')")
+        ".findIndex(h => h.dataset.column === 'objective_value')")
     browser.find_elements("css selector", "#summary th")[header].click()
     order = [run for run, _ in rows("summary")]
     assert order == ["small.band-level", "small.peak", "broken.peak", "broken.band-level"]
