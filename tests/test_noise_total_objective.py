@@ -230,6 +230,6 @@ def test_the_batch_summary_and_the_report_carry_the_split(tmp_path):
     assert (row["noise_rail_dba"], row["noise_sleeper_dba"], row["noise_wheel_dba"]) == (
         "103.5", "83.125", "96.75")
     (tmp_path / "run.json").write_text("{}")
-    html = _run_section(tmp_path, {**row, "run": "run"})
+    html = _run_section(tmp_path, {**row, "run": "run"}, None)
     assert "total 104.2" in html and "rail 103.5, sleepers 83.12, wheel 96.75" in html
     assert "the rail alone changes by -3.75" in html
