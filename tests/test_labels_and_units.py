@@ -34,6 +34,9 @@ def test_every_batch_install_line_is_the_one_the_readme_gives(capsys, monkeypatc
     extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
         "optional-dependencies"]
     assert "batch" in extras
+    from railtune.core.extras import EXTRAS
+
+    assert set(EXTRAS) == set(extras)  # the extras named are the ones declared
     for name, text in _pages().items():  # no other spelling anywhere in the docs
         for found in re.findall(r"`(pip install[^`]*\[batch\][^`]*)`", text):
             assert found == line, (name, found)
