@@ -1,4 +1,4 @@
-"""The newcomer's mistakes (``benchmarks/newcomer_mistakes.py``): the quick ones, each right.
+"""The newcomer's mistakes (``benchmarks/bench_newcomer_mistakes.py``): the quick ones, each right.
 
 The full list (some 90 mistakes, minutes) is the benchmark's; here the fast ones run, each in
 a fresh process, and the classifier is checked against outcomes made by hand.
@@ -8,13 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks import newcomer_mistakes as nm
+from benchmarks import bench_newcomer_mistakes as nm
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_the_quick_mistakes_are_each_handled_as_they_should_be():
-    proc = subprocess.run([sys.executable, "-m", "benchmarks.newcomer_mistakes", "--quick"],
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.bench_newcomer_mistakes", "--quick"],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     first = proc.stdout.splitlines()[0]

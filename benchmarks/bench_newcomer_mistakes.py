@@ -32,12 +32,13 @@ problem file, and classifies what happened:
 
 Each mistake lists the outcomes that are right for it (most: refused or warned).  Run::
 
-    python -m benchmarks.newcomer_mistakes            # all of them, about 3 minutes
-    python -m benchmarks.newcomer_mistakes --quick    # the fast ones, seconds
-    python -m benchmarks.newcomer_mistakes --pythonpath ../old-checkout  # another tree
+    python -m benchmarks.bench_newcomer_mistakes            # all of them, about 3 minutes
+    python -m benchmarks.bench_newcomer_mistakes --quick    # the fast ones, seconds
+    python -m benchmarks.bench_newcomer_mistakes --pythonpath ../old-checkout  # another tree
 
-The table and the counts go to standard output and, for a full run of this tree, to
-``benchmarks/results/newcomer_mistakes.md``.
+The table and the counts go to standard output and, with ``--out FILE``, to a file
+(``benchmarks/results/newcomer_mistakes.md`` holds this tree's, ``newcomer_mistakes_before.md``
+the code's of before issue 19, commit 9b521ef).
 """
 
 from __future__ import annotations
@@ -60,9 +61,10 @@ from pathlib import Path
 
 import tomli_w
 
+from benchmarks import common
+
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"
-RESULTS = Path(__file__).resolve().parent / "results" / "newcomer_mistakes.md"
 
 GOOD = ("refused", "warned", "said", "interrupted", "ok")
 """Outcomes that leave the user knowing what happened."""
@@ -614,8 +616,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="the tree whose railtune makes the mistakes (default: this one)")
     parser.add_argument("--only", help="comma-separated mistake names")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--write", action="store_true",
-                        help=f"write the table to {RESULTS.relative_to(ROOT)}")
+    parser.add_argument("--out", type=Path, help="also write the report (Markdown) there")
     args = parser.parse_args(argv)
     chosen = [m for m in MISTAKES if (m.quick or not args.quick)
               and (not args.only or m.name in args.only.split(","))]
@@ -623,9 +624,13 @@ def main(argv: list[str] | None = None) -> int:
         outcomes = list(pool.map(lambda m: run(m, args.pythonpath.resolve()), chosen))
     lines = table(outcomes)
     print("\n".join(lines))
-    if args.write:
-        RESULTS.write_text("# The newcomer's mistakes\n\n`python -m benchmarks.newcomer_mistakes"
-                           " --write` on this tree.\n\n" + "\n".join(lines) + "\n")
+    machine = common.machine(libraries=False)
+    if args.out is not None:
+        tree = args.pythonpath.resolve()
+        which = "this tree" if tree == ROOT else f"the railtune of `{tree}`"
+        args.out.write_text(f"# The newcomer's mistakes\n\n`python -m "
+                            f"benchmarks.bench_newcomer_mistakes` with {which}, on {machine}.\n\n"
+                            + "\n".join(lines) + "\n")
     return 0 if all(o.right for o in outcomes) else 1
 
 
