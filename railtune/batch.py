@@ -14,7 +14,10 @@ are written atomically (temporary file, then rename), by the coordinating
 process only, so an interrupted batch leaves no half-written file, and with
 the permissions the umask gives any new file.  Ctrl-C cancels the queued runs
 and ends the workers at once (the solves they were running are lost, the
-finished ones kept); the rerun resumes.
+finished ones kept); the rerun resumes.  SIGTERM does the same (it raises
+:class:`~railtune.core.interrupts.Terminated`, a KeyboardInterrupt, during the
+batch): the coordinating process would otherwise end at once and leave its
+workers running.
 
 Each worker runs one solve at a time with its BLAS held to one thread.  The
 local pool's workers inherit it from the coordinating process, which
@@ -46,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError, RailtuneWarning
 from railtune.core.files import write_bytes_atomic, write_text_atomic
+from railtune.core.interrupts import SIGNALS, sigterm_interrupts
 from railtune.core.records import OMIT_EMPTY, Record
 from railtune.objectives import OBJECTIVES
 from railtune.objectives import objective as make_objective
@@ -563,8 +567,13 @@ class BatchInterrupted(KeyboardInterrupt):
 
 
 def _ignore_interrupts() -> None:
-    """Leave Ctrl-C to the coordinating process: a worker's solve is stopped by it."""
+    """Leave Ctrl-C to the coordinating process: a worker's solve is stopped by it.
+
+    SIGTERM gets its default back, so that terminating a worker ends it: a forked
+    worker inherits the coordinator's handler, which would only stop the solve.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
@@ -586,11 +595,14 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
     for process in processes:
         process.join(timeout=1.0)
+        if process.is_alive():  # no orphans, even of a worker slow to die
+            process.kill()
+            process.join(timeout=1.0)
 
 
 def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
               ) -> tuple[RunRecord, bytes | None]:
-    """Run ``run`` in this process; a Ctrl-C during it ends it and discards its record.
+    """Run ``run`` in this process; a Ctrl-C (or SIGTERM) during it ends it, its record lost.
 
     IPOPT, through CasADi, takes a Ctrl-C as "stop this solve": the start it
     was on reports failure (CasADi prints a ``KeyboardInterruptException``
@@ -610,10 +622,13 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
         if not interrupted.is_set():
             interrupted.set()
             repeater.start()
+        handler = previous.get(signum)
+        if callable(handler):  # the command line's: it notes which signal came
+            handler(signum, frame)
         raise KeyboardInterrupt
 
     try:
-        previous = signal.signal(signal.SIGINT, on_interrupt)
+        previous = {signum: signal.signal(signum, on_interrupt) for signum in SIGNALS}
     except ValueError:  # not the main thread: signals go elsewhere
         return work(run)
     hook = sys.unraisablehook
@@ -624,7 +639,8 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
         finished.set()
         if interrupted.is_set():
             repeater.join()
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
         sys.unraisablehook = hook
     if interrupted.is_set():
         raise KeyboardInterrupt
@@ -699,6 +715,7 @@ def _execute(runs: Sequence[Run], workers: int | None, scheduler: str | None, dr
             _stop_pool(pool)
 
 
+@sigterm_interrupts()  # or SIGTERM would end this process and leave the workers running
 def run_batch(
     paths: Iterable[str | os.PathLike],
     out_dir: str | os.PathLike,
@@ -741,9 +758,9 @@ def run_batch(
     Raises
     ------
     BatchInterrupted
-        On Ctrl-C (a KeyboardInterrupt): the queued runs are cancelled and the
-        workers ended at once; every finished run's result and the summary of
-        them are written, so a rerun resumes.
+        On Ctrl-C (a KeyboardInterrupt) or SIGTERM: the queued runs are cancelled
+        and the workers ended at once; every finished run's result and the summary
+        of them are written, so a rerun resumes.
     """
     out = Path(out_dir)
     runs = plan_runs(paths, objectives)

@@ -54,6 +54,7 @@ from railtune.calibration.measurements import (
 from railtune.calibration.measurements.decay_rate import MeasuredDecayRate
 from railtune.calibration.measurements.receptance import MeasuredReceptance
 from railtune.core.errors import RailtuneError
+from railtune.core.interrupts import noticed
 from railtune.model.case import Case
 from railtune.optim.ipopt import IpoptRun, run_ipopt
 from railtune.optim.status import SUCCESS, Status
@@ -330,6 +331,7 @@ class _Residuals:
                 for kind, f in self._curves.items()}
 
 
+@noticed()  # a Ctrl-C in a solver stops the fit, not only the start it fell in
 def fit(spec: CalibrationSpec, case: Case) -> Fit:
     """Fit ``spec``'s parameters on ``case`` (module docstring); never raises on non-convergence.
 
@@ -339,6 +341,10 @@ def fit(spec: CalibrationSpec, case: Case) -> Fit:
         When the measurements cannot be compared with the model (a measured band
         without grid lines, a track too short for the EN 15461 positions), or give
         fewer values than there are parameters to fit.
+    KeyboardInterrupt
+        On Ctrl-C (:class:`~railtune.core.interrupts.Terminated` on SIGTERM), wherever
+        it falls: IPOPT would take it for a failed start, a CasADi function for an
+        error (:func:`railtune.core.interrupts.noticed`).
     """
     clock = time.perf_counter()
     residuals = _Residuals(spec, case)

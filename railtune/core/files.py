@@ -1,7 +1,9 @@
 """Output files written atomically: a result is either complete on disk or absent.
 
 Each output goes to a temporary file beside its target and is renamed over it,
-so an interrupted write never leaves a half-written file.  The temporary file
+so an interrupted write never leaves a half-written file, nor the temporary
+file: Ctrl-C and SIGTERM are held back from creating it to noting it for removal
+(:func:`railtune.core.interrupts.held`).  The temporary file
 is created with mode ``0o666`` filtered by the process umask, as ``open(path,
 "w")`` would create it, so outputs get the same permissions as any other file
 the user writes (``tempfile.mkstemp`` would make them ``0o600``).  Creating it
@@ -19,6 +21,8 @@ import secrets
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, BinaryIO
+
+from railtune.core.interrupts import held
 
 __all__ = [
     "csv_rows",
@@ -54,16 +58,20 @@ def _write_atomic(path: str | os.PathLike, write: Any) -> None:
     An OSError names ``path`` as given, never the temporary file.
     """
     target = Path(path)
+    tmp: Path | None = None
     try:
-        fd, tmp = _create_temporary(target)
-    except OSError as exc:
-        raise _naming(exc, path) from None
-    try:
+        with held():  # an interrupt before ``tmp`` is set would leave the file behind
+            try:
+                fd, tmp = _create_temporary(target)
+            except OSError as exc:
+                raise _naming(exc, path) from None
         with os.fdopen(fd, "wb") as handle:
             write(handle)
         os.replace(tmp, target)
     except BaseException as exc:
-        tmp.unlink(missing_ok=True)
+        if tmp is not None:
+            with held():
+                tmp.unlink(missing_ok=True)
         if isinstance(exc, OSError) and exc.filename is not None:
             raise _naming(exc, path) from None
         raise

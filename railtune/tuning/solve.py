@@ -22,6 +22,7 @@ from railtune.analysis.plotting import (
 from railtune.analysis.results import ReceptanceResult
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
+from railtune.core.interrupts import noticed
 from railtune.core.records import NOT_RECORDED, Record, from_data
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
@@ -429,6 +430,7 @@ def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
     return out
 
 
+@noticed()  # a Ctrl-C in a solver stops the solve, not only the start it fell in
 def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = None) -> SolveResult:
     """Tune the damper of a tuning problem (CasADi NLP, IPOPT, relaxation start).
 
@@ -455,6 +457,10 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
     ------
     RailtuneError
         If the problem has nothing to tune, or its track is still to be calibrated.
+    KeyboardInterrupt
+        On Ctrl-C (:class:`~railtune.core.interrupts.Terminated` on SIGTERM), wherever
+        it falls: in IPOPT or the relaxation too, whose solvers would take it for a
+        failed start (:func:`railtune.core.interrupts.noticed`).
     """
     if getattr(problem, "calibration", None) is not None:
         raise RailtuneError(
