@@ -177,7 +177,7 @@ def _descendants(pid):
 
 
 def _alive(pid):
-    """True if ``pid`` runs (a zombie, ended and waiting to be reaped, does not)."""
+    """Return True if ``pid`` runs (not a zombie: one ended, waiting to be reaped)."""
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
     except (OSError, IndexError):
@@ -189,8 +189,9 @@ def _alive(pid):
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux's /proc")
 def test_sigterm_ends_the_batch_and_its_workers_keeps_the_finished_and_resumes(problems_dir,
                                                                                tmp_path):
-    from railtune.batch import run_batch
     from test_batch import _slow_batch, _summary
+
+    from railtune.batch import run_batch
 
     folder, out = tmp_path / "problems", tmp_path / "out"
     quick = _slow_batch(problems_dir, folder)

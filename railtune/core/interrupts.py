@@ -57,7 +57,7 @@ class Noticed:
     signals: list[int] = field(default_factory=list)
 
     def __bool__(self) -> bool:
-        """True once a signal has arrived."""
+        """Return True once a signal has arrived."""
         return bool(self.signals)
 
     @property
@@ -76,7 +76,7 @@ def _main_thread() -> bool:
 
 def _python_handlers() -> dict[int, _Handler]:
     """Return the Python handler of each of :data:`SIGNALS` that has one (not SIG_DFL/SIG_IGN)."""
-    handlers = {}
+    handlers: dict[int, _Handler] = {}
     for signum in SIGNALS:
         handler = signal.getsignal(signum)
         if callable(handler):

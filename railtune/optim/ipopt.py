@@ -100,7 +100,7 @@ def _unsaid(text: str) -> Iterator[None]:
     """Leave out of ``sys.stderr`` the lines written in the block that contain ``text``."""
     stream = _Unsaid(sys.stderr, text)
     try:
-        with contextlib.redirect_stderr(stream):  # type: ignore[type-var]
+        with contextlib.redirect_stderr(stream):
             yield
     finally:
         stream.flush()
