@@ -548,7 +548,7 @@ class _Progress:
 
 
 class BatchInterrupted(KeyboardInterrupt):
-    """Ctrl-C stopped a batch; the message says how many runs finished and where.
+    """Ctrl-C or SIGTERM stopped a batch; the message says how many runs finished and where.
 
     Parameters
     ----------
@@ -604,12 +604,13 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
               ) -> tuple[RunRecord, bytes | None]:
     """Run ``run`` in this process; a Ctrl-C (or SIGTERM) during it ends it, its record lost.
 
-    IPOPT, through CasADi, takes a Ctrl-C as "stop this solve": the start it
-    was on reports failure (CasADi prints a ``KeyboardInterruptException``
-    warning) and the solve goes on with its next start.  So once interrupted,
-    the run is interrupted again every 0.03 s until the KeyboardInterrupt gets
-    out of it, however many starts remain; a record made meanwhile is not kept.
-    A repeat that lands in a finaliser (a weakref callback, a ``__del__``) cannot get
+    The solve raises the interrupt wherever it fell, in IPOPT too
+    (:func:`railtune.core.interrupts.noticed`); one that something else swallows
+    (a finaliser, a library's ``except BaseException``) would let the run go on,
+    so once interrupted, the run is interrupted again every 0.03 s until the
+    KeyboardInterrupt gets out of it; a record made meanwhile is not kept.  A signal
+    goes on to the handler that was there before (the command line's, which notes
+    whether it was SIGTERM).  A repeat that lands in a finaliser (a weakref callback, a ``__del__``) cannot get
     out of it and Python reports it as "Exception ignored"; the next repeat follows,
     so those reports are silenced (:func:`_quiet_interrupts`) rather than printed.
     """
