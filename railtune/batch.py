@@ -610,9 +610,10 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
     so once interrupted, the run is interrupted again every 0.03 s until the
     KeyboardInterrupt gets out of it; a record made meanwhile is not kept.  A signal
     goes on to the handler that was there before (the command line's, which notes
-    whether it was SIGTERM).  A repeat that lands in a finaliser (a weakref callback, a ``__del__``) cannot get
-    out of it and Python reports it as "Exception ignored"; the next repeat follows,
-    so those reports are silenced (:func:`_quiet_interrupts`) rather than printed.
+    whether it was SIGTERM).  A repeat that lands in a finaliser (a weakref callback,
+    a ``__del__``) cannot get out of it and Python reports it as "Exception ignored";
+    the next repeat follows, so those reports are silenced (:func:`_quiet_interrupts`)
+    rather than printed.
     """
     interrupted, finished = threading.Event(), threading.Event()
     repeater = threading.Thread(target=_interrupt_until, args=(finished,), daemon=True)

@@ -27,7 +27,9 @@ class Output:
     path : str
         The file, as the user gave it (the "wrote PATH" line names it so).
     write : callable
-        ``write(path)`` writes the file atomically.
+        ``write(path)`` writes the file to ``path`` atomically; the command line
+        gives it a hidden name beside the file, and renames it into place once
+        every output is complete (:mod:`railtune.cli.main`).
     """
 
     path: str
