@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, Any
 
 from railtune.core.errors import ConvergenceWarning, RailtuneError, RailtuneWarning
 from railtune.core.files import write_bytes_atomic, write_text_atomic
-from railtune.core.interrupts import SIGNALS, sigterm_interrupts
+from railtune.core.interrupts import SIGNALS, shielded, sigterm_interrupts
 from railtune.core.records import OMIT_EMPTY, Record
 from railtune.objectives import OBJECTIVES
 from railtune.objectives import objective as make_objective
@@ -791,11 +791,13 @@ def run_batch(
             elif callable(progress):
                 progress(record)
     except KeyboardInterrupt:
-        results.close()  # cancel the queued runs, end the workers
+        with shielded():  # a second Ctrl-C must not leave workers running
+            results.close()  # cancel the queued runs, end the workers
         raise BatchInterrupted(len(records), len(runs), str(out)) from None
     finally:  # also on Ctrl-C: the summary of what is done, written atomically
-        if report is not None:
-            report.close()
-        _write_summary(out, [records[r.key] for r in runs if r.key in records])
+        with shielded():
+            if report is not None:
+                report.close()
+            _write_summary(out, [records[r.key] for r in runs if r.key in records])
     return BatchReport(tuple(records[r.key] for r in runs), skipped, str(out))
 

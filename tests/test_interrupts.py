@@ -140,7 +140,7 @@ def test_an_interrupt_as_the_temporary_file_is_made_leaves_none(tmp_path, monkey
 
 
 def test_noticed_turns_what_an_interrupt_became_back_into_it():
-    from railtune.core.interrupts import Terminated, noticed, sigterm_interrupts
+    from railtune.core.interrupts import Terminated, noticed, shielded, sigterm_interrupts
 
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
@@ -157,6 +157,10 @@ def test_noticed_turns_what_an_interrupt_became_back_into_it():
                 pass
         assert seen.terminated
         assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+        with shielded():  # the clean-up after an interrupt: a second one is not acted on
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, previous)
 

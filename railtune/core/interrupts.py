@@ -16,7 +16,9 @@ calibration fit) and the command line run inside it.  :func:`sigterm_interrupts`
 lets SIGTERM raise :class:`Terminated`, a KeyboardInterrupt, where its default
 would end the process at once (a batch's workers left running as orphans), and
 :func:`held` keeps both signals out of a few statements that must not be cut
-(create a temporary file and note it for removal, rename files into place).
+(create a temporary file and note it for removal, rename files into place), and
+:func:`shielded` out of the clean-up after one (ending a batch's workers): a second
+Ctrl-C asks for what is being done already.
 
 Signals reach Python's handlers in the main thread only; in another thread
 these context managers do nothing, and no KeyboardInterrupt can arise there.
@@ -32,7 +34,8 @@ from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
 
-__all__ = ["SIGNALS", "Noticed", "Terminated", "held", "noticed", "sigterm_interrupts"]
+__all__ = ["SIGNALS", "Noticed", "Terminated", "held", "noticed", "shielded",
+           "sigterm_interrupts"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 """The signals that stop a run: Ctrl-C and ``kill``'s default."""
@@ -176,3 +179,23 @@ def held() -> Iterator[None]:
             signal.signal(signum, handler)
         for signum, frame in pending:
             previous[signum](signum, frame)
+
+
+@contextlib.contextmanager
+def shielded() -> Iterator[None]:
+    """Ignore SIGINT and SIGTERM during the block: the clean-up after an interrupt.
+
+    A second Ctrl-C while a stopped run ends its workers and writes what it kept
+    asks for what is being done; acting on it would leave that half done.
+    """
+    if not _main_thread():
+        yield
+        return
+    previous = _python_handlers()
+    for signum in previous:
+        signal.signal(signum, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
