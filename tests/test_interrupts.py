@@ -201,27 +201,33 @@ def test_sigterm_ends_the_batch_and_its_workers_keeps_the_finished_and_resumes(p
     quick = _slow_batch(problems_dir, folder)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    child = subprocess.Popen([sys.executable, "-m", "railtune", "batch", str(folder), "--out",
-                              str(out), "--workers", "2"],
-                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = tmp_path / "stderr.txt"  # a file, not a pipe: orphans would hold a pipe open
+    with log.open("w") as stderr:
+        child = subprocess.Popen([sys.executable, "-m", "railtune", "batch", str(folder),
+                                  "--out", str(out), "--workers", "2"],
+                                 env=env, stdout=subprocess.DEVNULL, stderr=stderr)
     workers = []
     try:
         deadline = time.monotonic() + 120
         while not (out / "a-quick.json").exists() and time.monotonic() < deadline:
-            assert child.poll() is None, child.communicate()
+            assert child.poll() is None, log.read_text()
             time.sleep(0.05)
         while len(workers) < 2 and time.monotonic() < deadline:  # both slow runs going
             workers = _descendants(child.pid)
             time.sleep(0.05)
         assert len(workers) >= 2, workers
         child.send_signal(signal.SIGTERM)
-        _, err = child.communicate(timeout=120)
+        child.wait(timeout=120)
+        deadline = time.monotonic() + 60
+        while any(map(_alive, workers)) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not [pid for pid in workers if _alive(pid)], "workers left running"
     finally:
         child.kill()
-    deadline = time.monotonic() + 60
-    while any(map(_alive, workers)) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not [pid for pid in workers if _alive(pid)], "workers left running"
+        for pid in workers:  # a failed test leaves no orphan behind either
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+    err = log.read_text()
     assert child.returncode == 143, err
     last = err.splitlines()[-1]  # after the progress lines
     assert last.startswith("railtune: terminated: 1 of 3 runs finished") and "rerun" in last

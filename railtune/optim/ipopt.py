@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -97,7 +98,14 @@ def run_ipopt(nlp: dict, x0: np.ndarray, *, lbx: np.ndarray, ubx: np.ndarray,
 
 @contextlib.contextmanager
 def _unsaid(text: str) -> Iterator[None]:
-    """Leave out of ``sys.stderr`` the lines written in the block that contain ``text``."""
+    """Leave out of ``sys.stderr`` the lines written in the block that contain ``text``.
+
+    In the main thread only, where interrupts arrive: ``sys.stderr`` is the
+    process's, and solves in threads (a Dask worker's) would swap it in turn.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     stream = _Unsaid(sys.stderr, text)
     try:
         with contextlib.redirect_stderr(stream):

@@ -22,7 +22,7 @@ from railtune.analysis.plotting import (
 from railtune.analysis.results import ReceptanceResult
 from railtune.core.errors import ConvergenceWarning, RailtuneError
 from railtune.core.files import csv_table, write_text_atomic
-from railtune.core.interrupts import noticed
+from railtune.core.interrupts import held, noticed
 from railtune.core.records import NOT_RECORDED, Record, from_data
 from railtune.model.case import Case
 from railtune.model.dampers import Damper
@@ -312,8 +312,9 @@ def _starts(spec: TuningSpec
     how = spec.solver.start
     if how == "given":
         return [("given", spec.given())], None, ""
-    from railtune.tuning.relaxation.relax import relax
-    from railtune.tuning.relaxation.surrogates import surrogate_of
+    with held():  # cvxpy says on stderr which solver an interrupt kept it from importing
+        from railtune.tuning.relaxation.relax import relax
+        from railtune.tuning.relaxation.surrogates import surrogate_of
 
     relaxed = spec.objective
     if isinstance(relaxed, WeightedSum):  # relax the heaviest term
