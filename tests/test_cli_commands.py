@@ -3,7 +3,6 @@
 import argparse
 import importlib
 import os
-from pathlib import Path
 
 import pytest
 
@@ -65,7 +64,7 @@ def test_main_prints_the_lines_writes_the_outputs_and_returns_the_status(monkeyp
     target = tmp_path / "x.txt"
 
     def run(args):
-        return CommandResult(("a line",), (Output(str(target), lambda p: Path(p).write_text("x")),),
+        return CommandResult(("a line",), (Output(str(target), lambda p: target.write_text("x")),),
                              ("did not converge",), EXIT_NOT_SOLVED)
 
     monkeypatch.setattr(receptance, "run", run)

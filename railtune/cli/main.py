@@ -122,7 +122,8 @@ def _written(result: CommandResult, seen: Noticed) -> list[str]:
             if seen:  # swallowed where it fell (a finaliser, say): the command is stopped
                 raise seen.interrupt()
             for staging, path in staged:
-                os.replace(staging, path)
+                if os.path.lexists(staging):  # not when the write put nothing there
+                    os.replace(staging, path)
             staged.clear()
     except OSError as exc:
         if exc.filename in (str(staging) for staging, _ in staged):
@@ -176,11 +177,15 @@ def _complete(args: argparse.Namespace, seen: Noticed) -> int:
             result: CommandResult = command.run(args)
         lines = _written(result, seen)
     except RailtuneError as exc:  # its notes: the warnings given before it (cli.common.warned)
+        if seen:  # an interrupt swallowed on the way: it is what the user asked for
+            raise seen.interrupt() from None
         for note in getattr(exc, "__notes__", ()):
             print(f"railtune: warning: {note}", file=sys.stderr)
         print(f"railtune: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as exc:  # an output path that cannot be written
+        if seen:
+            raise seen.interrupt() from None
         target = exc.filename or ""
         print(f"railtune: error: cannot write {target}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
