@@ -14,7 +14,10 @@ are written atomically (temporary file, then rename), by the coordinating
 process only, so an interrupted batch leaves no half-written file, and with
 the permissions the umask gives any new file.  Ctrl-C cancels the queued runs
 and ends the workers at once (the solves they were running are lost, the
-finished ones kept); the rerun resumes.
+finished ones kept); the rerun resumes.  SIGTERM does the same (it raises
+:class:`~railtune.core.interrupts.Terminated`, a KeyboardInterrupt, during the
+batch): the coordinating process would otherwise end at once and leave its
+workers running.
 
 Each worker runs one solve at a time with its BLAS held to one thread.  The
 local pool's workers inherit it from the coordinating process, which
@@ -47,6 +50,7 @@ from typing import TYPE_CHECKING, Any
 from railtune.core.errors import ConvergenceWarning, RailtuneError, RailtuneWarning
 from railtune.core.extras import install_line
 from railtune.core.files import write_bytes_atomic, write_text_atomic
+from railtune.core.interrupts import SIGNALS, shielded, sigterm_interrupts
 from railtune.core.records import OMIT_EMPTY, Record
 from railtune.objectives import OBJECTIVES
 from railtune.objectives import objective as make_objective
@@ -545,7 +549,7 @@ class _Progress:
 
 
 class BatchInterrupted(KeyboardInterrupt):
-    """Ctrl-C stopped a batch; the message says how many runs finished and where.
+    """Ctrl-C or SIGTERM stopped a batch; the message says how many runs finished and where.
 
     Parameters
     ----------
@@ -564,8 +568,13 @@ class BatchInterrupted(KeyboardInterrupt):
 
 
 def _ignore_interrupts() -> None:
-    """Leave Ctrl-C to the coordinating process: a worker's solve is stopped by it."""
+    """Leave Ctrl-C to the coordinating process: a worker's solve is stopped by it.
+
+    SIGTERM gets its default back, so that terminating a worker ends it: a forked
+    worker inherits the coordinator's handler, which would only stop the solve.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
@@ -587,20 +596,25 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
     for process in processes:
         process.join(timeout=1.0)
+        if process.is_alive():  # no orphans, even of a worker slow to die
+            process.kill()
+            process.join(timeout=1.0)
 
 
 def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
               ) -> tuple[RunRecord, bytes | None]:
-    """Run ``run`` in this process; a Ctrl-C during it ends it and discards its record.
+    """Run ``run`` in this process; a Ctrl-C (or SIGTERM) during it ends it, its record lost.
 
-    IPOPT, through CasADi, takes a Ctrl-C as "stop this solve": the start it
-    was on reports failure (CasADi prints a ``KeyboardInterruptException``
-    warning) and the solve goes on with its next start.  So once interrupted,
-    the run is interrupted again every 0.03 s until the KeyboardInterrupt gets
-    out of it, however many starts remain; a record made meanwhile is not kept.
-    A repeat that lands in a finaliser (a weakref callback, a ``__del__``) cannot get
-    out of it and Python reports it as "Exception ignored"; the next repeat follows,
-    so those reports are silenced (:func:`_quiet_interrupts`) rather than printed.
+    The solve raises the interrupt wherever it fell, in IPOPT too
+    (:func:`railtune.core.interrupts.noticed`); one that something else swallows
+    (a finaliser, a library's ``except BaseException``) would let the run go on,
+    so once interrupted, the run is interrupted again every 0.03 s until the
+    KeyboardInterrupt gets out of it; a record made meanwhile is not kept.  A signal
+    goes on to the handler that was there before (the command line's, which notes
+    whether it was SIGTERM).  A repeat that lands in a finaliser (a weakref callback,
+    a ``__del__``) cannot get out of it and Python reports it as "Exception ignored";
+    the next repeat follows, so those reports are silenced (:func:`_quiet_interrupts`)
+    rather than printed.
     """
     interrupted, finished = threading.Event(), threading.Event()
     repeater = threading.Thread(target=_interrupt_until, args=(finished,), daemon=True)
@@ -611,10 +625,13 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
         if not interrupted.is_set():
             interrupted.set()
             repeater.start()
+        handler = previous.get(signum)
+        if callable(handler):  # the command line's: it notes which signal came
+            handler(signum, frame)
         raise KeyboardInterrupt
 
     try:
-        previous = signal.signal(signal.SIGINT, on_interrupt)
+        previous = {signum: signal.signal(signum, on_interrupt) for signum in SIGNALS}
     except ValueError:  # not the main thread: signals go elsewhere
         return work(run)
     hook = sys.unraisablehook
@@ -625,7 +642,8 @@ def _run_here(work: Callable[[Run], tuple[RunRecord, bytes | None]], run: Run
         finished.set()
         if interrupted.is_set():
             repeater.join()
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
         sys.unraisablehook = hook
     if interrupted.is_set():
         raise KeyboardInterrupt
@@ -700,6 +718,7 @@ def _execute(runs: Sequence[Run], workers: int | None, scheduler: str | None, dr
             _stop_pool(pool)
 
 
+@sigterm_interrupts()  # or SIGTERM would end this process and leave the workers running
 def run_batch(
     paths: Iterable[str | os.PathLike],
     out_dir: str | os.PathLike,
@@ -742,9 +761,9 @@ def run_batch(
     Raises
     ------
     BatchInterrupted
-        On Ctrl-C (a KeyboardInterrupt): the queued runs are cancelled and the
-        workers ended at once; every finished run's result and the summary of
-        them are written, so a rerun resumes.
+        On Ctrl-C (a KeyboardInterrupt) or SIGTERM: the queued runs are cancelled
+        and the workers ended at once; every finished run's result and the summary
+        of them are written, so a rerun resumes.
     """
     out = Path(out_dir)
     runs = plan_runs(paths, objectives)
@@ -773,11 +792,13 @@ def run_batch(
             elif callable(progress):
                 progress(record)
     except KeyboardInterrupt:
-        results.close()  # cancel the queued runs, end the workers
+        with shielded():  # a second Ctrl-C must not leave workers running
+            results.close()  # cancel the queued runs, end the workers
         raise BatchInterrupted(len(records), len(runs), str(out)) from None
     finally:  # also on Ctrl-C: the summary of what is done, written atomically
-        if report is not None:
-            report.close()
-        _write_summary(out, [records[r.key] for r in runs if r.key in records])
+        with shielded():
+            if report is not None:
+                report.close()
+            _write_summary(out, [records[r.key] for r in runs if r.key in records])
     return BatchReport(tuple(records[r.key] for r in runs), skipped, str(out))
 

@@ -55,6 +55,7 @@ from railtune.calibration.measurements.decay_rate import MeasuredDecayRate
 from railtune.calibration.measurements.receptance import MeasuredReceptance
 from railtune.core.checks import QUANTITIES
 from railtune.core.errors import RailtuneError
+from railtune.core.interrupts import noticed
 from railtune.model.case import Case
 from railtune.optim.ipopt import IpoptRun, run_ipopt
 from railtune.optim.memory import check_peak
@@ -369,6 +370,7 @@ class _Residuals:
                 for kind, f in self._curves.items()}
 
 
+@noticed()  # a Ctrl-C in a solver stops the fit, not only the start it fell in
 def fit(spec: CalibrationSpec, case: Case, *, memory_limit: float | None = None) -> Fit:
     """Fit ``spec``'s parameters on ``case`` (module docstring); never raises on non-convergence.
 
@@ -383,6 +385,10 @@ def fit(spec: CalibrationSpec, case: Case, *, memory_limit: float | None = None)
         without grid lines, a track too short for the EN 15461 positions), give
         fewer values than there are parameters to fit, or the fit would need more
         memory than the limit.
+    KeyboardInterrupt
+        On Ctrl-C (:class:`~railtune.core.interrupts.Terminated` on SIGTERM), wherever
+        it falls: IPOPT would take it for a failed start, a CasADi function for an
+        error (:func:`railtune.core.interrupts.noticed`).
     """
     clock = time.perf_counter()
     residuals = _Residuals(spec, case)
