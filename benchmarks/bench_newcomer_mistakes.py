@@ -15,7 +15,7 @@ problem file, and classifies what happened:
 ``said``
     the command ran and its output said what it did about it (the mistake's own pattern);
 ``interrupted``
-    Ctrl-C or SIGTERM: one ``railtune: interrupted`` line, exit 130 (143 for SIGTERM),
+    Ctrl-C or SIGTERM: one ``railtune: interrupted`` (``terminated``) line, exit 130 (143),
     no output file written or left half-written;
 ``ok``
     the command ran as asked (for a "mistake" that is in fact allowed, such as a rail
@@ -28,7 +28,9 @@ problem file, and classifies what happened:
     a Python traceback, or a process killed by a signal;
 ``wrong``
     anything else: an exit status that does not mean what happened, an output file
-    written by a refused or interrupted command.
+    written by a refused or interrupted command;
+``missed``
+    the command ended before the signal was sent: the mistake was not made.
 
 Each mistake lists the outcomes that are right for it (most: refused or warned).  Run::
 
@@ -327,17 +329,18 @@ MISTAKES: tuple[Mistake, ...] = (
             argv=("batch", "{tmp}/empty", "--out", "{tmp}/runs")),
     # -- interrupts -----------------------------------------------------------------------
     Mistake("ctrl-c-solve", "Ctrl-C during a noise solve", base=NOISE_TUNING,
+            edit=put("frequencies.count", 20000),  # a minute or more
             argv=("solve", "{file}", "--out", "{tmp}/t.json"), right=("interrupted",),
-            outputs=("t.json",),
-            interrupt=(signal.SIGINT, 6.0)),
+            outputs=("t.json",), interrupt=(signal.SIGINT, 6.0)),
     Mistake("ctrl-c-calibrate", "Ctrl-C during a calibration", base=SITE,
+            edit=put("frequencies.count", 6000),  # some 20 s
             argv=("calibrate", "{file}", "--out", "{tmp}/fit.toml"), right=("interrupted",),
             outputs=("fit.toml",), interrupt=(signal.SIGINT, 5.0)),
     Mistake("ctrl-c-noise", "Ctrl-C during railtune noise", base=NOISE,
             edit=put("frequencies.count", 300000),  # some 20 s
             argv=("noise", "{file}", "--out", "{tmp}/n.csv"), right=("interrupted",),
             outputs=("n.csv",), interrupt=(signal.SIGINT, 5.0)),
-    Mistake("sigterm-batch", "SIGTERM to a batch of three", base=BAND_LEVEL,
+    Mistake("sigterm-batch", "SIGTERM to a batch of three noise solves", base=NOISE_TUNING,
             argv=("batch", "{tmp}/suite", "--out", "{tmp}/runs", "--workers", "2"),
             right=("interrupted",), kept=("runs/summary.csv",),
             interrupt=(signal.SIGTERM, 8.0)),
@@ -443,7 +446,7 @@ def _prepare(mistake: Mistake, tmp: Path) -> Path | None:
     if mistake.name == "sigterm-batch":
         suite = tmp / "suite"
         suite.mkdir()
-        for i, count in enumerate((381, 600, 800)):
+        for i, count in enumerate((3000, 12000, 16000)):  # the first ends before the signal
             data = tomllib.loads(text)
             data["name"] = f"run{i}"
             data["frequencies"]["count"] = count
@@ -456,6 +459,8 @@ def _classify(mistake: Mistake, tmp: Path, status: int, out: str, err: str) -> s
     lines = [line for line in err.splitlines() if line.strip()]
     errors = [line for line in lines if line.startswith("railtune: error:")
               or re.match(r"railtune(\.py)? [a-z-]+: error:|railtune: error:|usage:", line)]
+    if "[ended before the signal was sent]" in err:
+        return "missed"  # the mistake was not made: a bigger case is needed
     if "[killed after the time limit]" in err or "[left running:" in err:
         return "wrong"  # hung, or left its workers behind
     if "Traceback" in err or status < 0:
@@ -465,7 +470,8 @@ def _classify(mistake: Mistake, tmp: Path, status: int, out: str, err: str) -> s
     left = [name for name in mistake.outputs if (tmp / name).exists()]
     missing = [name for name in mistake.kept if not (tmp / name).exists()]
     if mistake.interrupt is not None:
-        interrupted = [line for line in lines if line.startswith("railtune: interrupted")]
+        interrupted = [line for line in lines
+                       if line.startswith(("railtune: interrupted", "railtune: terminated"))]
         if status in (130, 143) and interrupted and not left and not missing:
             return "interrupted"
         return "wrong"
@@ -547,9 +553,10 @@ def run(mistake: Mistake, pythonpath: Path) -> Outcome:
                     sig, after = mistake.interrupt
                     try:
                         proc.wait(timeout=after)
+                        killed = "\n[ended before the signal was sent]"
                     except subprocess.TimeoutExpired:
                         proc.send_signal(sig)
-                killed = _watch(proc, mistake.memory_gb, 600.0)
+                killed += _watch(proc, mistake.memory_gb, 600.0)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
@@ -595,7 +602,7 @@ def table(outcomes: list[Outcome]) -> list[str]:
     right = sum(o.right for o in outcomes)
     lines = [f"{len(outcomes)} mistakes: {right} handled as they should be; "
              + ", ".join(f"{counts[k]} {k}" for k in (*GOOD, "vague", "silent", "traceback",
-                                                     "wrong") if counts[k]),
+                                                     "wrong", "missed") if counts[k]),
              "", "| mistake | what | outcome | right? | exit | first line |",
              "|---|---|---|---|---:|---|"]
     for o in outcomes:
