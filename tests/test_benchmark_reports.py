@@ -118,6 +118,21 @@ def test_scaling_benchmark_quick_compares_nlp_and_de(tmp_path):
     assert (tmp_path / "scaling_nlp.png").stat().st_size > 0
 
 
+def test_hard_benchmark_quick_measures_railtune_and_de(tmp_path):
+    results = _load("bench_hard").main(["--quick", "--out-dir", str(tmp_path)])
+    (result,) = results
+    assert result["problem"].name == "hard-two-mass-peak"
+    rows = result["rows"]
+    assert set(rows) == {"railtune", "DE", "DE to railtune"}
+    for row in rows.values():
+        assert row["seconds"] > 0 and row["bounds"]
+        if row["feasible"]:
+            assert row["gap"] >= -1e-9  # quick: the best is the best feasible of the run
+    text = (tmp_path / "hard.md").read_text()
+    assert text.startswith("# The hard problems") and "| hard-two-mass-peak | 6 |" in text
+    assert "railtune at commit" in text
+
+
 LARGE = ("tune-two-mass-six-free", "tune-three-mass-nine-free", "tune-parallel-mass-budget")
 
 
