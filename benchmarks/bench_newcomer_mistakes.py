@@ -494,15 +494,27 @@ def _classify(mistake: Mistake, tmp: Path, status: int, out: str, err: str) -> s
     return "wrong"
 
 
-def _resident(group: int) -> int:
-    """Return the resident memory of the processes of session ``group``, bytes."""
-    total = 0
+def _session(group: int) -> list[Path]:
+    """Return the /proc entries of the live processes of session ``group``."""
+    found = []
     for proc in Path("/proc").iterdir():
         if not proc.name.isdigit():
             continue
         try:
-            if os.getsid(int(proc.name)) == group:
-                total += int((proc / "statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+            if os.getsid(int(proc.name)) == group and \
+                    (proc / "stat").read_text().split()[2] != "Z":
+                found.append(proc)
+        except (OSError, IndexError):
+            continue
+    return found
+
+
+def _resident(group: int) -> int:
+    """Return the resident memory of the processes of session ``group``, bytes."""
+    total = 0
+    for proc in _session(group):
+        try:
+            total += int((proc / "statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
         except (OSError, IndexError, ValueError):
             continue
     return total
@@ -577,16 +589,7 @@ def _orphans(group: int) -> str:
 
     They are what the command left behind (a batch's workers); they are killed.
     """
-    alive = []
-    for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit():
-            continue
-        try:
-            if os.getsid(int(proc.name)) == group and \
-                    (proc / "stat").read_text().split()[2] != "Z":
-                alive.append(proc.name)
-        except (OSError, IndexError):
-            continue
+    alive = [proc.name for proc in _session(group)]
     if not alive:
         return ""
     try:
