@@ -133,6 +133,18 @@ def test_hard_benchmark_quick_measures_railtune_and_de(tmp_path):
     assert "railtune at commit" in text
 
 
+def test_hard_catalogue_quick_search_lists_the_basins(capsys):
+    module = _load("hard_catalogue")
+    problem = module.load("hard-two-mass-peak-tight")
+    row = module.search(problem, seeds=(0,), quick=True, log=lambda *a, **k: None)
+    spec = problem.tuning
+    assert row.problem == "hard-two-mass-peak-tight" and row.basins[0].value == row.value
+    assert spec.feasible(spec.damper(dict(row.damper)))
+    found = ", ".join(b.found_by for b in row.basins)
+    assert "railtune.solve" in found and "long DE seed 0" in found
+    assert "BestKnown(" in module.row_text(row)
+
+
 LARGE = ("tune-two-mass-six-free", "tune-three-mass-nine-free", "tune-parallel-mass-budget")
 
 
