@@ -8,8 +8,9 @@ every line of the problem's grid):
 
 - a **long multi-seed DE**: scipy's ``differential_evolution`` on the penalised merit of
   ``bench_solvers`` (an infeasible damper costs ``merit + 1000 |merit|``) over the scaled
-  variables, for each seed, with ``popsize``, ``maxiter`` and ``tol`` well above scipy's
-  defaults (:data:`LONG_DE`) and its L-BFGS-B polish;
+  variables, for each seed, with a larger population than scipy's default and a
+  tolerance (1e-8) that lets it run all its generations, where the default 0.01 stops it
+  after a few (:data:`LONG_DE`), and its L-BFGS-B polish;
 - **IPOPT polish** from each DE design: ``railtune.solve`` with ``start = "given"`` at it;
 - ``railtune.solve`` as shipped (the relaxation start) and with ``start = "multistart"``
   (six starts), so that the basins IPOPT itself ends in are listed too.
@@ -17,8 +18,8 @@ every line of the problem's grid):
 The best feasible value of all of these is the row's value; every distinct end point is a
 :class:`Basin`, named by the bounds it sits on (``k2 max``: k2 at its upper bound;
 ``budget``: the total-mass budget spent), its best value kept; end points within 1e-4
-(relative) of each other count as one basin.  ``bench_basins`` measures
-railtune and DE against these rows.
+(relative) of each other count as one basin.  ``bench_hard`` measures railtune and DE
+against these rows.
 
 Run:  python -m benchmarks.hard_catalogue [PROBLEM ...] [--seeds N] [--quick] [--rows]
 (``--rows`` prints the rows to paste here; a few minutes per problem on two cores.)
