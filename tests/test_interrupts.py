@@ -100,13 +100,15 @@ def test_the_python_solve_raises_keyboard_interrupt_on_ctrl_c(problems_dir, tmp_
     from railtune.derivatives.callback import ReceptanceCallback
 
     problem = railtune.load_problem(tmp_path / _tuning(problems_dir, tmp_path))
-    evaluate, calls = ReceptanceCallback.eval_buffer, []
+    evaluate, calls, done = ReceptanceCallback.eval_buffer, [], []
 
     def evaluating(self, arg, res):
         calls.append(1)
         if len(calls) == 5:  # inside IPOPT, which would take it for a failed start
             os.kill(os.getpid(), signal.SIGINT)
-        return evaluate(self, arg, res)
+        status = evaluate(self, arg, res)
+        done.append(1)
+        return status
 
     monkeypatch.setattr(ReceptanceCallback, "eval_buffer", evaluating)
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # whatever xdist set
@@ -115,7 +117,10 @@ def test_the_python_solve_raises_keyboard_interrupt_on_ctrl_c(problems_dir, tmp_
             railtune.solve(problem)
     finally:
         signal.signal(signal.SIGINT, previous)
-    assert len(calls) == 5  # the solve stopped there: no further start, no metrics
+    # the solve stopped there: no evaluation after it, no further start, no metrics (CasADi
+    # 3.8.0 and 3.8.1 took the interrupt for a failed evaluation and went on calling, some
+    # 1080 times, each refused; hence the floor casadi>=3.8.2)
+    assert len(done) == 4 and len(calls) == 5
     assert "KeyboardInterruptException" not in capfd.readouterr().err
 
 

@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
 
-__all__ = ["SIGNALS", "Noticed", "Terminated", "held", "noticed", "shielded",
+__all__ = ["SIGNALS", "Noticed", "Terminated", "held", "noticed", "pending", "raise_if_pending",
+           "shielded",
            "sigterm_interrupts"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -87,6 +88,27 @@ def _python_handlers() -> dict[int, _Handler]:
     return handlers
 
 
+_ACTIVE: list[Noticed] = []
+"""The records of the :func:`noticed` blocks open now, innermost last."""
+
+
+def pending() -> bool:
+    """Return True if a signal has arrived in an open :func:`noticed` block.
+
+    Code that a solver calls back (the receptance callbacks of the NLP) checks it and
+    raises at once: some CasADi releases take an exception in a callback for a failed
+    evaluation and let IPOPT try a shorter step, so without the check IPOPT would go on
+    evaluating, on every later call, until its run ends.
+    """
+    return any(_ACTIVE)
+
+
+def raise_if_pending() -> None:
+    """Raise KeyboardInterrupt if :func:`pending` (the interrupt is raised once more)."""
+    if any(_ACTIVE):
+        raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def noticed() -> Iterator[Noticed]:
     """Record the interrupts arriving in the block; raise one on leaving it after any.
@@ -117,6 +139,7 @@ def noticed() -> Iterator[Noticed]:
 
     for signum, handler in previous.items():
         signal.signal(signum, wrap(handler))
+    _ACTIVE.append(seen)
     try:
         yield seen
     except KeyboardInterrupt:
@@ -126,6 +149,7 @@ def noticed() -> Iterator[Noticed]:
             raise
         raise seen.interrupt() from None
     finally:
+        _ACTIVE[:] = [record for record in _ACTIVE if record is not seen]  # equal is not it
         for signum, handler in previous.items():
             signal.signal(signum, handler)
     if seen:

@@ -40,6 +40,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from railtune.core.interrupts import raise_if_pending
 from railtune.derivatives.sensitivity import ReceptanceJets
 from railtune.derivatives.symbolic import damper_rows, support_rows
 from railtune.model.track import DAMPER, SLEEPER, Track
@@ -146,7 +147,13 @@ class ReceptanceCallback(ca.Callback):
         return True
 
     def eval_buffer(self, arg: tuple, res: tuple) -> int:
-        """Write the alpha rows at the given stiffness rows into ``res``."""
+        """Write the alpha rows at the given stiffness rows into ``res``.
+
+        After a Ctrl-C in the solve it raises KeyboardInterrupt at once, on every
+        call (:func:`railtune.core.interrupts.raise_if_pending`), whatever IPOPT
+        makes of the first.
+        """
+        raise_if_pending()
         alpha, _ = self.jets.evaluate([_stiffness(a) for a in arg])
         if res[0] is not None:  # None: CasADi does not want the output
             np.frombuffer(res[0], dtype=np.float64)[:] = _alpha_nonzeros(alpha)
@@ -219,6 +226,7 @@ class _ReceptanceJacobian(ca.Callback):
 
     def eval_buffer(self, arg: tuple, res: tuple) -> int:
         """Write each seeded stiffness's Jacobian block (its nonzeros) into ``res``."""
+        raise_if_pending()
         parent = self._parent
         _, deriv = parent.jets.evaluate([_stiffness(a) for a in arg[:parent.n_in()]])
         for out, d in zip(res, deriv, strict=True):
