@@ -439,6 +439,11 @@ _SECTIONS = (
         Key.field(SolverOptions, "tol", description="IPOPT tolerance (scaled problem)"),
         Key.field(SolverOptions, "starts", "integer", minimum=1, maximum=100_000,
                   description="number of starts of a multistart"),
+        Key.field(SolverOptions, "basins", "integer", minimum=1, maximum=100,
+                  description="with the relaxation start: how many structurally distinct "
+                              "starts (the relaxation's candidates and a short population "
+                              "search seeded with them) IPOPT polishes, the best kept; 1: the "
+                              "relaxation's damper alone"),
         Key.field(SolverOptions, "ipopt", "options",
                   description="further IPOPT options, passed through"),
         Key.field(SolverOptions, "epigraph_lines", "choice", choices=SolverOptions.EPIGRAPH_LINES,

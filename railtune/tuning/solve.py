@@ -30,6 +30,7 @@ from railtune.objectives import Objective, WeightedSum
 from railtune.objectives.base import partial_band_note
 from railtune.optim.status import SUCCESS, Status
 from railtune.optim.variables import latin_hypercube
+from railtune.tuning.basins import Polished, basin_records, distinct_starts, population_search
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -43,6 +44,7 @@ from railtune.tuning.nlp import NlpRun, TuningNlp, form_of
 from railtune.tuning.nlp.working_set import violated_lines, working_lines
 from railtune.tuning.records import (
     DAMPER_CODEC,
+    BasinRecord,
     ObjectiveRecord,
     SolverRecord,
     StartRecord,
@@ -57,6 +59,7 @@ if TYPE_CHECKING:  # the relaxation (cvxpy) is imported only when a solve uses i
 
 __all__ = [
     "NOISE_CHANGE",
+    "BasinRecord",
     "MetricRecord",
     "ObjectiveRecord",
     "SolveResult",
@@ -103,6 +106,11 @@ class SolveResult(Record):
         ``"upper"``: within 0.1 % of the bound for a log-scaled variable, of
         the range for a linear one (:func:`~railtune.tuning.comparison.at_bound`);
         empty when none is.
+    basins : tuple of BasinRecord
+        The distinct local optima the solve's IPOPT runs converged to (one per
+        polished start at most, the same design counted once), best first, each
+        with its gap to the best in %: the tuned design first, unless it did not
+        converge; a simpler design nearly as good is often the one to build.
     comparison : Comparison or None
         The bare track, the reference damper (when given), the start and
         the tuned design side by side: every metric, natural frequencies, and
@@ -126,6 +134,7 @@ class SolveResult(Record):
     metrics: dict[str, MetricRecord]
     solver: SolverRecord
     at_bound: dict[str, str] = field(default_factory=dict)
+    basins: tuple[BasinRecord, ...] = ()
     comparison: Comparison | None = None
     bare: ReceptanceResult | None = field(default=None, metadata=NOT_RECORDED)
     before: ReceptanceResult | None = field(default=None, metadata=NOT_RECORDED)
@@ -149,7 +158,7 @@ class SolveResult(Record):
 
         Keys ``problem``, ``status``, ``converged``, ``objective``, ``damper``
         (the damper's ``to_dict``), ``natural_frequencies_hz``, ``start``,
-        ``metrics``, ``solver``, ``at_bound`` and ``comparison``, all in SI
+        ``metrics``, ``solver``, ``at_bound``, ``basins`` and ``comparison``, all in SI
         units (the user guide's "Reading a solve" describes them).
         """
         data = super().to_dict()
@@ -303,16 +312,34 @@ def _receptance(case: Case, damper: Damper | None, label: str) -> ReceptanceResu
                             force_x=case.force_x, values=values, label=label)
 
 
-def _starts(spec: TuningSpec
-            ) -> tuple[list[tuple[str, Damper]], RelaxationResult | None, str]:
+@dataclass(frozen=True, kw_only=True)
+class _Starts:
+    """The named starts of a solve, the relaxation's result and what the search cost."""
+
+    starts: list[tuple[str, Damper]]
+    relaxation: RelaxationResult | None
+    note: str
+    relaxation_seconds: float
+    search_seconds: float = 0.0
+    search_evaluations: int = 0
+
+
+def _starts(spec: TuningSpec, *, search: bool = True) -> _Starts:
     """Return the named starting dampers, the relaxation result (or None) and a note.
 
     An objective without a convex surrogate is not relaxed: the relaxation's
-    start becomes the midpoint of the design box, and the note says why.
+    start becomes the midpoint of the design box, and the note says why.  With
+    the relaxation start and ``[solver] basins`` above 1, the relaxation's (or
+    the midpoint's) damper comes first, then the best structurally distinct
+    members of a short population search seeded with the relaxation's
+    candidates (:mod:`railtune.tuning.basins`; with ``search`` False, the
+    candidates themselves).
     """
     how = spec.solver.start
+    clock = time.perf_counter()
     if how == "given":
-        return [("given", spec.given())], None, ""
+        return _Starts(starts=[("given", spec.given())], relaxation=None, note="",
+                       relaxation_seconds=0.0)
     with held():  # cvxpy says on stderr which solver an interrupt kept it from importing
         from railtune.tuning.relaxation.relax import relax
         from railtune.tuning.relaxation.surrogates import surrogate_of
@@ -325,15 +352,32 @@ def _starts(spec: TuningSpec
         note = (f"the {relaxed.kind!r} objective has no convex surrogate: the relaxation "
                 f"was skipped and the NLP started from the midpoint of the design box")
         starts = [("midpoint", spec.midpoint())]
+        seeds = [starts[0][1]]
     else:
         relaxation = relax(dataclasses.replace(spec, objective=relaxed))
         starts = [("relaxation", relaxation.damper)]
+        seeds = list(relaxation.candidates) or [relaxation.damper]
+    relaxation_seconds = time.perf_counter() - clock
     if how == "multistart":
         if relaxation is not None:
             starts.append(("midpoint", spec.midpoint()))
         for i, z in enumerate(latin_hypercube(len(spec.variables), max(spec.solver.starts - 2, 0))):
             starts.append((f"sample-{i + 1}", spec.damper_from_scaled(z)))
-    return starts, relaxation, note
+        return _Starts(starts=starts, relaxation=relaxation, note=note,
+                       relaxation_seconds=relaxation_seconds)
+    if spec.solver.basins == 1:
+        return _Starts(starts=starts, relaxation=relaxation, note=note,
+                       relaxation_seconds=relaxation_seconds)
+    clock = time.perf_counter()
+    evaluations = 0
+    if search:  # the last population holds each seed or a better design
+        members, evaluations = population_search(spec, seeds)
+        pool = [*starts, *((f"search-{i + 1}", d) for i, (_, d) in enumerate(members))]
+    else:
+        pool = [*starts, *((f"candidate-{i + 1}", d) for i, d in enumerate(seeds[1:]))]
+    return _Starts(starts=distinct_starts(spec, pool, spec.solver.basins),
+                   relaxation=relaxation, note=note, relaxation_seconds=relaxation_seconds,
+                   search_seconds=time.perf_counter() - clock, search_evaluations=evaluations)
 
 
 # -- solving from one start ---------------------------------------------------------------
@@ -430,11 +474,17 @@ def _working_set_solve(spec: TuningSpec, reference: Damper, name: str, start: Da
 
 
 def _runs(spec: TuningSpec, starts: list[tuple[str, Damper]]) -> list[_Run]:
-    """Solve the NLP from every start, all normalised by the first start's values."""
+    """Solve the NLP from every start.
+
+    On a working set of lines each start's NLP is normalised by its own values (its
+    NLPs are built per round anyway): a start in another basin then follows the path
+    it would alone.  Otherwise one NLP, normalised by the first start's values, serves
+    every start, built once.
+    """
     reference = starts[0][1]
     solver = spec.solver
     if form_of(spec.objective).epigraph and solver.epigraph_lines == "working-set":
-        return [_working_set_solve(spec, reference, name, damper) for name, damper in starts]
+        return [_working_set_solve(spec, damper, name, damper) for name, damper in starts]
     nlp = TuningNlp(spec, reference)
     out = []
     for i, (name, damper) in enumerate(starts):
@@ -500,11 +550,13 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
             f"(min and max in the parameter's SI unit) and an objective")
     check_memory(spec, memory_limit, problem.source)
     clock = time.perf_counter()
-    starts, relaxation, note = _starts(spec)
-    relaxation_seconds = time.perf_counter() - clock
-    runs = _runs(spec, starts)
+    chosen = _starts(spec)
+    relaxation, note = chosen.relaxation, chosen.note
+    runs = _runs(spec, chosen.starts)
     converged = [r for r in runs if r.status in SUCCESS and r.feasible]
     best = min(converged or runs, key=lambda r: r.merit)
+    basins = basin_records(spec, [Polished(name=r.name, damper=r.tuned, value=spec.value(r.tuned),
+                                           merit=r.merit) for r in converged])
     tuned, start_damper, run = best.tuned, best.start, best.run
     status = best.status
     if status is Status.OPTIMAL and not best.feasible:
@@ -531,12 +583,16 @@ def solve(problem: TuningProblem, objective: Objective | WeightedSum | None = No
                           objective=spec.value(start_damper), note=note),
         metrics=comparison.designs["tuned"].metrics,
         solver=SolverRecord(iterations=int(sum(r.iterations for r in runs)), seconds=seconds,
-                            ipopt_status=run.ipopt_status, relaxation_seconds=relaxation_seconds,
+                            ipopt_status=run.ipopt_status,
+                            relaxation_seconds=chosen.relaxation_seconds,
                             starts=len(runs),
                             nlp_build_seconds=sum(r.build_seconds for r in runs),
                             working_set_rounds=len(best.working_set_lines),
-                            working_set_lines=best.working_set_lines),
+                            working_set_lines=best.working_set_lines,
+                            search_seconds=chosen.search_seconds,
+                            search_evaluations=chosen.search_evaluations),
         at_bound=at_bound(spec, tuned),
+        basins=basins,
         comparison=comparison,
         bare=receptances["bare"],
         before=receptances["start"],

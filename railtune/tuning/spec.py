@@ -112,6 +112,12 @@ class SolverOptions:
         IPOPT convergence tolerance (on the scaled problem, > 0).
     starts : int
         Number of starts for ``multistart`` (>= 1).
+    basins : int
+        With the relaxation start: how many structurally distinct starts IPOPT
+        polishes (>= 1), the best kept: the relaxation's damper, then the best
+        of its other candidates and of a short population search seeded with
+        them (:mod:`railtune.tuning.basins`).  1: the relaxation's damper only,
+        without the search.
     ipopt : dict
         Further IPOPT options, passed through.
     epigraph_lines : {"working-set", "all"}
@@ -145,6 +151,7 @@ class SolverOptions:
     max_iter: int = 200
     tol: float = quantity_field("tolerance", default=1e-8)
     starts: int = 6
+    basins: int = 2
     ipopt: dict = field(default_factory=dict)
     epigraph_lines: str = "working-set"
     memory_limit: float | None = quantity_field("memory", default=None)
@@ -155,7 +162,7 @@ class SolverOptions:
                 raise RailtuneError(f"SolverOptions.{name} must be one of "
                                     f"{', '.join(repr(c) for c in choices)}, got "
                                     f"{getattr(self, name)!r}")
-        for name in ("max_iter", "starts"):
+        for name in ("max_iter", "starts", "basins"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise RailtuneError(f"SolverOptions.{name} must be a whole number >= 1, got "

@@ -158,6 +158,13 @@ class RelaxationResult:
         Wall-clock time of :func:`relax`, s.
     note : str
         What was done: steps accepted, which candidate was kept, fallbacks.
+    candidates : tuple of Damper
+        Every feasible mapped candidate evaluated on the true model (cluster,
+        screened, and the midpoint when feasible), best first; ``damper`` is
+        the first.  :func:`railtune.tuning.solve.solve` polishes the best few
+        structurally distinct ones.
+    candidate_objectives : tuple of float
+        ``spec.value`` of each of ``candidates``, objective units.
     """
 
     damper: Damper
@@ -175,6 +182,8 @@ class RelaxationResult:
     midpoint_objective: float
     seconds: float
     note: str
+    candidates: tuple[Damper, ...] = ()
+    candidate_objectives: tuple[float, ...] = ()
 
 
 def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, steps: int = 5,
@@ -293,6 +302,9 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
              + (f" ({repaired} cluster candidates repaired into the constraints)"
                 if repaired else "")]
     mid_ok = spec.feasible(midpoint)
+    ranked = sorted([(float(m), i, d) for i, (m, _, d) in enumerate(scored)]
+                    + ([(mid_merit, len(scored), midpoint)] if mid_ok else []),
+                    key=lambda c: (c[0], c[1]))
     if scored:
         best_merit, from_cluster, best = scored[0]
         best_merit = float(best_merit)
@@ -314,6 +326,7 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
                 "the relaxation found no damper inside the design bounds that meets the "
                 "constraints; check the constraints against the damper's ranges")
         best_merit, _, best = fallback[0]
+        ranked = [(float(m), i, d) for m, i, d in fallback]
         notes.append("fallback: no mapped candidate was feasible; kept the best feasible of "
                      "the midpoint, the given start (as they are and repaired into the "
                      "constraints) and a grid of the design box")
@@ -323,4 +336,6 @@ def relax(spec: TuningSpec, *, grid_points: int = 40, extend: float = 1.25, step
         solver="CLARABEL", is_dcp=is_dcp, iterations=iterations, grid_hz=grid_hz, weights=w,
         relaxed_objective=sign * relaxed, grid_objective=sign * merit,
         midpoint_objective=sign * mid_merit, seconds=time.perf_counter() - start,
-        note="; ".join(notes))
+        note="; ".join(notes),
+        candidates=tuple(d for _, _, d in ranked),
+        candidate_objectives=tuple(sign * m for m, _, _ in ranked))
