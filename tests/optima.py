@@ -25,8 +25,9 @@ A multimodal problem's row may list ``local_optima``: other local optima, each c
 (converged, KKT) on some machine, that IPOPT is known to end in from the same start.
 Which one it ends in can depend on the last bits of the BLAS (on tune-two-mass-six-free
 an Intel Xeon reached the best from the relaxation start, an AMD EPYC two local optima
-0.06 % and 0.07 % above it).  The tests accept the best or a listed local optimum, each
-to the row's tolerances; finding the best basin whatever the machine is issue 20's work.
+0.06 % and 0.07 % above it).  The tests of IPOPT from the relaxation's damper alone accept
+the best or a listed local optimum, each to the row's tolerances; ``railtune.solve``, which
+polishes several distinct starts (``[solver] basins``), must reach the best.
 
 "Best known" is checked by methods that owe nothing to the relaxation start, all run by
 ``python -m benchmarks.catalogue`` on the numpy engine's value: ``railtune.solve`` with
@@ -124,13 +125,14 @@ class Optimum:
         return (self, *(replace(self, value=o.value, damper=o.damper, local_optima=())
                         for o in self.local_optima))
 
-    def misses(self, variables, value: float, damper) -> list[str]:
+    def misses(self, variables, value: float, damper, *, local: bool = True) -> list[str]:
         """Return why ``value`` and ``damper`` match neither the best nor a local optimum.
 
-        Empty when they match the best known, or a listed local optimum, to the tolerances.
+        Empty when they match the best known, or (with ``local``) a listed local optimum,
+        to the tolerances.
         """
         out: list[str] = []
-        for i, basin in enumerate(self.basins()):
+        for i, basin in enumerate(self.basins() if local else (self,)):
             name = "best known" if i == 0 else f"local optimum {i}"
             if basin.value_error(value) > basin.value_rtol:
                 out.append(f"{name}: {value!r} {self.units}, catalogued {basin.value!r} "

@@ -7,7 +7,8 @@ For each shipped tuning problem, as shipped (full grid and track):
 - the NLP from that start reaches the catalogued optimum with either receptance
   evaluator, the numpy callback and CasADi's symbolic graph (a peak as the epigraph over
   every line, ``[solver] epigraph_lines = "all"``);
-- ``railtune.solve`` reaches it: status, value and damper within the row's tolerances.
+- ``railtune.solve`` reaches it: status, value and damper within the row's tolerances (the
+  best known: a row's listed local optima count only for the NLP from the relaxation alone).
 
 The relaxation is the one ``railtune.solve`` ran (``SolveResult.relaxation``), so each
 problem is relaxed once; each problem's solve and NLP runs are kept for the module.
@@ -97,11 +98,14 @@ def runs() -> Runs:
     return Runs()
 
 
-def assert_at_optimum(row, spec, status, value, damper):
-    """Assert status, value (numpy engine, every line) and free parameters match ``row``."""
+def assert_at_optimum(row, spec, status, value, damper, *, local=True):
+    """Assert status, value (numpy engine, every line) and free parameters match ``row``.
+
+    With ``local``, a listed local optimum of the row matches too.
+    """
     assert status.value == row.status
     assert spec.feasible(damper), spec.constraints.violations(damper)
-    misses = row.misses(spec.variables, value, damper)  # the best, or a listed local optimum
+    misses = row.misses(spec.variables, value, damper, local=local)
     assert not misses, f"{row.problem}: " + "; ".join(misses) + (
         f" [{row.notes}]" if row.notes else "")
 
@@ -117,9 +121,13 @@ def test_the_relaxation_starts_feasible_and_near_the_optimum(runs, row):
     result = runs.solved(row.problem)
     spec = runs.problem(row.problem).tuning
     relaxation = result.relaxation
-    assert relaxation is not None and result.start.source == "relaxation"
-    assert result.start.damper == relaxation.damper
-    assert relaxation.objective == pytest.approx(result.start.objective, rel=1e-12)
+    assert relaxation is not None and relaxation.candidates[0] == relaxation.damper
+    assert relaxation.objective == relaxation.candidate_objectives[0]
+    if result.start.source == "relaxation":  # else another basin's start ended best
+        assert result.start.damper == relaxation.damper
+        assert relaxation.objective == pytest.approx(result.start.objective, rel=1e-12)
+    else:
+        assert result.start.source.startswith("search-")
     assert spec.feasible(relaxation.damper), spec.constraints.violations(relaxation.damper)
     objective = spec.objective
     # a feasible design: no better than the best known (to the row's value tolerance)
@@ -145,4 +153,7 @@ def test_solve_reaches_the_optimum(runs, row):
     result = runs.solved(row.problem)
     spec = runs.problem(row.problem).tuning
     assert result.problem == row.problem and result.objective.units == row.units
-    assert_at_optimum(row, spec, result.status, result.objective.value, result.damper)
+    # the solve polishes several distinct starts: the best known, not a local optimum
+    assert_at_optimum(row, spec, result.status, result.objective.value, result.damper,
+                      local=False)
+    assert result.basins and result.basins[0].damper == result.damper

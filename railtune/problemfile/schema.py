@@ -443,7 +443,8 @@ _SECTIONS = (
                   description="with the relaxation start: how many structurally distinct "
                               "starts (the relaxation's candidates and a short population "
                               "search seeded with them) IPOPT polishes, the best kept; 1: the "
-                              "relaxation's damper alone"),
+                              "relaxation's damper alone (so too when only the stiffnesses are "
+                              "free)"),
         Key.field(SolverOptions, "ipopt", "options",
                   description="further IPOPT options, passed through"),
         Key.field(SolverOptions, "epigraph_lines", "choice", choices=SolverOptions.EPIGRAPH_LINES,

@@ -13,7 +13,9 @@ basin of the worse one, and IPOPT then polishes it to the worse optimum.
   a few generations of differential evolution seeded with those candidates,
 
 and reports the distinct local optima the polishes end in (:func:`basin_records`),
-best first, so that a simpler design nearly as good as the best is seen.
+best first, so that a simpler design nearly as good as the best is seen.  When the
+relaxation's screen already grids the whole design space (only the stiffnesses free,
+:func:`screen_covers`), its damper is the one start.
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ from railtune.tuning.records import BasinRecord
 from railtune.tuning.spec import TuningSpec
 
 __all__ = ["DISTINCT_DISTANCE", "SAME_OPTIMUM", "SEARCH_GENERATIONS", "SEARCH_POPULATION",
-           "Polished", "basin_records", "distinct_starts", "population_search", "shortfall"]
+           "Polished", "basin_records", "distinct_starts", "population_search", "screen_covers",
+           "shortfall"]
 
 DISTINCT_DISTANCE = 0.25
 """Two starts with the same variables on bounds are distinct when some scaled variable
@@ -47,6 +50,20 @@ Latin-hypercube points fill the rest.  Never fewer than 3 per design variable.""
 
 SEARCH_GENERATIONS = 10
 """Generations of the population search (one batched engine run of the population each)."""
+
+
+def screen_covers(spec: TuningSpec) -> bool:
+    """Return True when the relaxation's screen already grids the whole design space.
+
+    That is when the free variables are exactly the damper's stiffnesses (its masses
+    and loss factors fixed): a design is then its set of blocked-rail natural
+    frequencies (the model's ``from_natural_frequencies``, every solution), and the
+    screen tries every set of a log grid of them.  With a free mass or loss factor the
+    screen tries only a few splits and values, and other basins can hide between them.
+    """
+    base = spec.base_damper
+    stiffnesses = {n for n in base.values() if base.parameter_quantity(n) == "damper_stiffness"}
+    return {v.name for v in spec.variables} == stiffnesses
 
 
 def _signature(spec: TuningSpec, damper: Damper) -> tuple[tuple[str, str], ...]:

@@ -30,7 +30,13 @@ from railtune.objectives import Objective, WeightedSum
 from railtune.objectives.base import partial_band_note
 from railtune.optim.status import SUCCESS, Status
 from railtune.optim.variables import latin_hypercube
-from railtune.tuning.basins import Polished, basin_records, distinct_starts, population_search
+from railtune.tuning.basins import (
+    Polished,
+    basin_records,
+    distinct_starts,
+    population_search,
+    screen_covers,
+)
 from railtune.tuning.comparison import (
     NOISE_CHANGE,
     Comparison,
@@ -333,7 +339,8 @@ def _starts(spec: TuningSpec, *, search: bool = True) -> _Starts:
     the midpoint's) damper comes first, then the best structurally distinct
     members of a short population search seeded with the relaxation's
     candidates (:mod:`railtune.tuning.basins`; with ``search`` False, the
-    candidates themselves).
+    candidates themselves), unless the relaxation's screen already gridded the
+    whole design space (:func:`~railtune.tuning.basins.screen_covers`).
     """
     how = spec.solver.start
     clock = time.perf_counter()
@@ -365,7 +372,7 @@ def _starts(spec: TuningSpec, *, search: bool = True) -> _Starts:
             starts.append((f"sample-{i + 1}", spec.damper_from_scaled(z)))
         return _Starts(starts=starts, relaxation=relaxation, note=note,
                        relaxation_seconds=relaxation_seconds)
-    if spec.solver.basins == 1:
+    if spec.solver.basins == 1 or (relaxation is not None and screen_covers(spec)):
         return _Starts(starts=starts, relaxation=relaxation, note=note,
                        relaxation_seconds=relaxation_seconds)
     clock = time.perf_counter()

@@ -117,7 +117,8 @@ class SolverOptions:
         polishes (>= 1), the best kept: the relaxation's damper, then the best
         of its other candidates and of a short population search seeded with
         them (:mod:`railtune.tuning.basins`).  1: the relaxation's damper only,
-        without the search.
+        without the search (as when only the stiffnesses are free, whose design
+        space the relaxation's screen grids).
     ipopt : dict
         Further IPOPT options, passed through.
     epigraph_lines : {"working-set", "all"}
