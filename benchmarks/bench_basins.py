@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import os
 import time
 import tomllib
 import warnings
@@ -125,8 +126,10 @@ def run(quick: bool) -> str:
     if quick:
         problems = [problems[-1]]
     cap = 5.0 if quick else DE_SECONDS
+    load = os.getloadavg()[0]
     lines = ["# Several basins: the solve's starts, problem by problem", "",
-             f"{machine()}; one run each, in process (problem loaded); DE capped at {cap:g} s.", "",
+             f"{machine()}; one run each, in process (problem loaded); DE capped at {cap:g} s; "
+             f"load average at the start {load:.2f} (other processes share the machine).", "",
              "| problem | free | variant | value | gap to best (%) | time (s) | starts | "
              "search (s) | local optima found (gap %) |",
              "|---|---|---|---|---|---|---|---|---|"]

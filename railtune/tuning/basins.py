@@ -100,11 +100,19 @@ def distinct_starts(spec: TuningSpec, pool: Sequence[tuple[str, Damper]], count:
 
 
 def _merits(spec: TuningSpec, dampers: list[Damper]) -> np.ndarray:
-    """Return ``spec.merit`` of each damper: one batched engine run for a single objective."""
-    if isinstance(spec.objective, WeightedSum):  # each term reads its own receptances
-        return np.array([spec.merit(d) for d in dampers])
-    from railtune.tuning.relaxation.evaluate import true_merits
+    """Return ``spec.merit`` of each damper.
 
+    One batched engine run for an objective the relaxation evaluates
+    (:func:`~railtune.tuning.relaxation.evaluate.true_merits`, the same numbers); one
+    ``spec.merit`` per damper for a weighted sum (each term reads its own receptances)
+    or an objective without a convex surrogate.
+    """
+    from railtune.tuning.relaxation.evaluate import true_merits
+    from railtune.tuning.relaxation.surrogates import surrogate_of
+
+    objective = spec.objective
+    if isinstance(objective, WeightedSum) or surrogate_of(objective) is None:
+        return np.array([spec.merit(d) for d in dampers])
     return true_merits(spec, dampers)
 
 
