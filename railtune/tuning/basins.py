@@ -120,7 +120,7 @@ def population_search(spec: TuningSpec, seeds: Sequence[Damper], *,
                       population: int = SEARCH_POPULATION,
                       generations: int = SEARCH_GENERATIONS, seed: int = 0
                       ) -> tuple[list[tuple[float, Damper]], int]:
-    """Return the feasible members of a short differential evolution, best first.
+    """Return the feasible designs a short differential evolution evaluated, best first.
 
     scipy's ``differential_evolution`` (``best1bin``, deferred updating so that a
     generation is one batched engine run,
@@ -148,8 +148,9 @@ def population_search(spec: TuningSpec, seeds: Sequence[Damper], *,
     Returns
     -------
     members : list of (float, Damper)
-        The last population's feasible members with their merits
-        (:meth:`~railtune.tuning.spec.TuningSpec.merit`), best first.
+        Every feasible design it evaluated with its merit
+        (:meth:`~railtune.tuning.spec.TuningSpec.merit`), best first (the best
+        is the last population's best, as DE keeps it).
     evaluations : int
         Designs evaluated.
     """
@@ -158,6 +159,7 @@ def population_search(spec: TuningSpec, seeds: Sequence[Damper], *,
     z0 = np.array([spec.scaled(d) for d in seeds[:size]])
     init = np.vstack([z0, latin_hypercube(n, size - len(z0), seed)])
     worst = float(np.max(_merits(spec, list(seeds[:size]))))
+    evaluated: list[tuple[float, Damper]] = []
     count = [0]
 
     def scores(zt: np.ndarray) -> np.ndarray:
@@ -169,15 +171,14 @@ def population_search(spec: TuningSpec, seeds: Sequence[Damper], *,
             v = float(np.sum(np.maximum(0.0, -spec.constraints.margins(d))))
             if v > 0:
                 merit[i] = max(merit[i], worst) + abs(worst) * (1 + 10 * v)
+            elif spec.feasible(d):
+                evaluated.append((float(merit[i]), d))
         return merit
 
-    result = scipy.optimize.differential_evolution(
+    scipy.optimize.differential_evolution(
         scores, [(0.0, 1.0)] * n, init=init, maxiter=generations, polish=False,
         vectorized=True, updating="deferred", seed=seed, tol=0.0)
-    members = [(float(e), spec.damper_from_scaled(z))
-               for e, z in zip(result.population_energies, result.population, strict=True)]
-    members = [(e, d) for e, d in members if spec.feasible(d)]
-    return sorted(members, key=lambda m: m[0]), count[0]
+    return sorted(evaluated, key=lambda m: m[0]), count[0]
 
 
 def shortfall(units: str, maximise: bool, value: float, best: float) -> float:

@@ -377,7 +377,7 @@ def _starts(spec: TuningSpec, *, search: bool = True) -> _Starts:
                        relaxation_seconds=relaxation_seconds)
     clock = time.perf_counter()
     evaluations = 0
-    if search:  # the last population holds each seed or a better design
+    if search:  # the seeds are among the designs it evaluated
         members, evaluations = population_search(spec, seeds)
         pool = [*starts, *((f"search-{i + 1}", d) for i, (_, d) in enumerate(members))]
     else:

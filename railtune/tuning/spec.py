@@ -112,13 +112,6 @@ class SolverOptions:
         IPOPT convergence tolerance (on the scaled problem, > 0).
     starts : int
         Number of starts for ``multistart`` (>= 1).
-    basins : int
-        With the relaxation start: how many structurally distinct starts IPOPT
-        polishes (>= 1), the best kept: the relaxation's damper, then the best
-        of its other candidates and of a short population search seeded with
-        them (:mod:`railtune.tuning.basins`).  1: the relaxation's damper only,
-        without the search (as when only the stiffnesses are free, whose design
-        space the relaxation's screen grids).
     ipopt : dict
         Further IPOPT options, passed through.
     epigraph_lines : {"working-set", "all"}
@@ -134,6 +127,13 @@ class SolverOptions:
         estimated peak (:func:`railtune.tuning.memory.estimate_solve_bytes`)
         exceeds it is refused before it starts.  None (default): half of the
         machine's physical memory.
+    basins : int
+        With the relaxation start: how many structurally distinct starts IPOPT
+        polishes (>= 1), the best kept: the relaxation's damper, then the best
+        of its other candidates and of a short population search seeded with
+        them (:mod:`railtune.tuning.basins`).  1: the relaxation's damper only,
+        without the search (as when only the stiffnesses are free, whose design
+        space the relaxation's screen grids).
 
     Raises
     ------
@@ -152,10 +152,10 @@ class SolverOptions:
     max_iter: int = 200
     tol: float = quantity_field("tolerance", default=1e-8)
     starts: int = 6
-    basins: int = 2
     ipopt: dict = field(default_factory=dict)
     epigraph_lines: str = "working-set"
     memory_limit: float | None = quantity_field("memory", default=None)
+    basins: int = 2
 
     def __post_init__(self) -> None:
         for name, choices in (("start", self.STARTS), ("epigraph_lines", self.EPIGRAPH_LINES)):
