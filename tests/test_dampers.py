@@ -449,7 +449,9 @@ def test_multi_mass_dampers_tune_end_to_end(best_two_mass, section):
     print(f"\n{section['model']}: {result.objective.value:.4f} dB re 1 m/N, two-mass "
           f"{best_two_mass:.4f}; {result.solver.seconds:.1f} s")
     assert result.status is railtune.Status.OPTIMAL
-    assert result.start.source == "relaxation"
+    # the relaxation's damper, or another basin's start polished beside it
+    assert result.relaxation is not None
+    assert result.start.source == "relaxation" or result.start.source.startswith("search-")
     assert problem.tuning.feasible(result.damper)
     assert type(result.damper) is type(problem.track.damper)
     assert result.damper.total_mass <= 7.164 * (1 + 1e-6)
