@@ -349,3 +349,23 @@ def test_relaxation_benchmark_runs():
                           cwd=root, capture_output=True, text=True, check=True)
     assert "Stages" in proc.stdout and "canonicalisation" in proc.stdout
     assert "tune-d595-peak" in proc.stdout
+
+
+def test_a_parallel_damper_with_free_loss_factors_relaxes():
+    """The loss-factor options are set on each screened candidate of any damper model.
+
+    They were set with ``dataclasses.replace``, which a ParallelDamper (its loss factors
+    are not fields of its own) refused with a TypeError.
+    """
+    root = Path(__file__).resolve().parent.parent
+    data = tomllib.loads((root / "problems" / "hard" / "hard-parallel-peak.toml").read_text())
+    data["frequencies"]["count"] = 40
+    data["support"]["sleepers"] = 40
+    for name in ("eta1", "eta2", "eta3"):
+        data["damper"][name] = {"min": 0.05, "max": 0.5}
+    spec = build_problem(data, "parallel.toml").tuning
+    result = relax(spec)
+    assert spec.feasible(result.damper)
+    assert {n: result.damper.values()[n] for n in ("eta1", "eta2", "eta3")} != {
+        "eta1": 0.3, "eta2": 0.3, "eta3": 0.3}  # loss factors set from the options, not kept
+    assert result.objective <= result.midpoint_objective

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 
@@ -310,7 +309,7 @@ def screen_candidates(spec: TuningSpec, grid_hz: np.ndarray, total: float, midpo
     for m in masses:
         solved = [build_dampers(spec, t, m, etas_options[0], spread=False) for t in targets]
         for etas in etas_options:
-            out += [d if etas is etas_options[0] else dataclasses.replace(d, **etas)
+            out += [d if etas is etas_options[0] else d.with_values(**etas)
                     for dampers in solved for d in dampers]
     return out
 
