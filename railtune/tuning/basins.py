@@ -20,11 +20,10 @@ relaxation's screen already grids the whole design space (only the stiffnesses f
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from railtune.model.dampers import Damper
 from railtune.objectives import WeightedSum
@@ -122,7 +121,7 @@ def population_search(spec: TuningSpec, seeds: Sequence[Damper], *,
                       ) -> tuple[list[tuple[float, Damper]], int]:
     """Return the feasible designs a short differential evolution evaluated, best first.
 
-    scipy's ``differential_evolution`` (``best1bin``, deferred updating so that a
+    Differential evolution (:func:`_evolve`: ``best1bin``, deferred updating so that a
     generation is one batched engine run,
     :func:`~railtune.tuning.relaxation.evaluate.true_merits`) on the scaled design
     variables, its first population ``seeds`` (feasible dampers, e.g. the
@@ -175,10 +174,45 @@ def population_search(spec: TuningSpec, seeds: Sequence[Damper], *,
                 evaluated.append((float(merit[i]), d))
         return merit
 
-    scipy.optimize.differential_evolution(
-        scores, [(0.0, 1.0)] * n, init=init, maxiter=generations, polish=False,
-        vectorized=True, updating="deferred", seed=seed, tol=0.0)
+    _evolve(scores, init, generations, np.random.default_rng(seed))
     return sorted(evaluated, key=lambda m: m[0]), count[0]
+
+
+SEARCH_CROSSOVER = 0.7
+"""Crossover probability of the search (scipy's ``differential_evolution`` default)."""
+
+SEARCH_MUTATION = (0.5, 1.0)
+"""Range of the differential weight, drawn once per generation (scipy's default dither)."""
+
+
+def _evolve(scores: Callable[[np.ndarray], np.ndarray], population: np.ndarray,
+            generations: int, rng: np.random.Generator) -> None:
+    """Run ``best1bin`` differential evolution with deferred updating on [0, 1]^n.
+
+    Our own few lines rather than scipy's ``differential_evolution``: its path for a
+    given seed changes between scipy releases (on scipy 1.13 the search missed the
+    basins it finds on 1.17), and the search is part of what a solve returns, so it
+    must not depend on the release.  numpy's ``Generator`` streams are stable.
+    ``scores`` takes the population as columns (``(n, members)``, as scipy's
+    vectorised form) and returns one score each; lower is better.
+    """
+    pop = np.array(population, dtype=float)
+    size, n = pop.shape
+    energies = np.asarray(scores(pop.T), dtype=float)
+    for _ in range(generations):
+        weight = rng.uniform(*SEARCH_MUTATION)
+        best = pop[int(np.argmin(energies))]
+        pairs = np.empty((size, 2), dtype=int)
+        for i in range(size):  # two members other than i
+            pick = rng.choice(size - 1, 2, replace=False)
+            pairs[i] = pick + (pick >= i)
+        mutant = best + weight * (pop[pairs[:, 0]] - pop[pairs[:, 1]])
+        cross = rng.random((size, n)) < SEARCH_CROSSOVER
+        cross[np.arange(size), rng.integers(n, size=size)] = True  # one variable at least
+        trial = np.clip(np.where(cross, mutant, pop), 0.0, 1.0)
+        trial_energies = np.asarray(scores(trial.T), dtype=float)
+        better = trial_energies <= energies
+        pop[better], energies[better] = trial[better], trial_energies[better]
 
 
 def shortfall(units: str, maximise: bool, value: float, best: float) -> float:
