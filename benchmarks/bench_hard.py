@@ -30,7 +30,6 @@ import argparse
 import os
 import subprocess
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +37,7 @@ import numpy as np
 import railtune
 from benchmarks.bench_scaling_nlp import CAP_S, run_de_to_target
 from benchmarks.bench_solvers import gap, run_de
-from benchmarks.catalogue import load_optima
+from benchmarks.catalogue import load_optima, timed_solve
 from benchmarks.common import SUITE, coarsen, machine, output_dir
 from benchmarks.hard_catalogue import HARD, active_bounds, best_known
 
@@ -83,19 +82,10 @@ def problems(names: list[str], quick: bool) -> list[tuple[object, float | None, 
     return out
 
 
-def _solve(problem) -> dict:
-    clock = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the status is reported instead
-        result = railtune.solve(problem)
-    return {"damper": result.damper, "seconds": time.perf_counter() - clock,
-            "status": result.status.value}
-
-
 def run(problem, best: float | None, quick: bool) -> dict:
     """Run railtune, DE (defaults) and DE to railtune's value on ``problem``."""
     spec = problem.tuning
-    rows = {"railtune": _solve(problem),
+    rows = {"railtune": timed_solve(problem),
             "DE": run_de(spec, polish=True, maxiter=5 if quick else 1000)}
     target = spec.merit(rows["railtune"]["damper"])
     rows["DE to railtune"] = run_de_to_target(spec, target, 2.0 if quick else CAP_S)

@@ -60,8 +60,11 @@ def load_optima():
     return module
 
 
-def _solve(problem) -> dict:
-    """Return ``railtune.solve``'s damper, status, start and wall time for ``problem``."""
+def timed_solve(problem) -> dict:
+    """Return ``railtune.solve``'s damper, status, start and wall time for ``problem``.
+
+    Its RuntimeWarnings are held back: the status says whether it converged.
+    """
     clock = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # the status is reported instead
@@ -82,12 +85,12 @@ def started_at(problem, damper):
 def recompute(problem, de: bool = True) -> dict[str, dict]:
     """Return each method's row for ``problem``: damper, value, feasible, status, seconds."""
     spec = problem.tuning
-    runs = {"solve": _solve(problem),
-            "multistart": _solve(with_start(problem, "multistart", starts=MULTISTART)),
-            "midpoint": _solve(at_midpoint(problem))}
+    runs = {"solve": timed_solve(problem),
+            "multistart": timed_solve(with_start(problem, "multistart", starts=MULTISTART)),
+            "midpoint": timed_solve(at_midpoint(problem))}
     if de:
         runs["DE"] = run_de(spec, polish=True, maxiter=DE_MAXITER)
-        runs["DE + IPOPT"] = _solve(started_at(problem, runs["DE"]["damper"]))
+        runs["DE + IPOPT"] = timed_solve(started_at(problem, runs["DE"]["damper"]))
     for run in runs.values():
         run["value"] = spec.value(run["damper"])
         run["feasible"] = spec.feasible(run["damper"])

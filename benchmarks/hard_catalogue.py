@@ -31,7 +31,6 @@ import argparse
 import sys
 import textwrap
 import time
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,7 +40,7 @@ from scipy.optimize import differential_evolution
 
 import railtune
 from benchmarks.bench_solvers import Counted, gap
-from benchmarks.catalogue import started_at
+from benchmarks.catalogue import started_at, timed_solve
 from benchmarks.common import machine, with_start
 
 HARD = Path(__file__).resolve().parent.parent / "problems" / "hard"
@@ -130,12 +129,6 @@ def active_bounds(spec, damper) -> str:
     return ", ".join(out) or "interior"
 
 
-def _solve(problem):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the value is what counts here
-        return railtune.solve(problem).damper
-
-
 def long_de(spec, seed: int, **options) -> tuple[object, int]:
     """Return the long DE's design for ``seed`` and its number of merit calls."""
     merit = Counted(spec, penalty=True)
@@ -152,14 +145,16 @@ def search(problem, seeds=SEEDS, quick: bool = False, log=print) -> BestKnown:
     spec = problem.tuning
     ends: list[tuple[str, object]] = []
     clock = time.perf_counter()
-    ends.append(("railtune.solve", _solve(problem)))
+    ends.append(("railtune.solve", timed_solve(problem)["damper"]))
     if not quick:
-        ends.append(("multistart (6)", _solve(with_start(problem, "multistart", starts=6))))
+        multistart = with_start(problem, "multistart", starts=6)
+        ends.append(("multistart (6)", timed_solve(multistart)["damper"]))
     options = {"popsize": 6, "maxiter": 5} if quick else {}
     for seed in seeds:
         damper, calls = long_de(spec, seed, **options)
         ends.append((f"long DE seed {seed}", damper))
-        ends.append((f"IPOPT from long DE seed {seed}", _solve(started_at(problem, damper))))
+        polished = timed_solve(started_at(problem, damper))["damper"]
+        ends.append((f"IPOPT from long DE seed {seed}", polished))
         log(f"  {problem.name}: seed {seed}, {calls} merit calls, "
             f"{time.perf_counter() - clock:.0f} s", flush=True)
     basins: list[dict] = []
