@@ -284,8 +284,15 @@ def damper_frequency_slip(damper: BlockedDamper,
                           field: str = "damper") -> RailtuneWarning | None:
     """Return a warning if every natural frequency is below :data:`LOWEST_DAMPER_FREQUENCY_HZ`.
 
-    Said by the damper when it is built, whatever grid it is later used on.
+    Said by the damper when it is built, whatever grid it is later used on.  Every
+    damper the relaxation screens is built, so the eigenvalues are skipped where a
+    diagonal of ``M^-1 K`` already reaches the bound: the largest eigenvalue is at least
+    each diagonal entry of ``M^-1/2 K M^-1/2`` (the mass matrix is diagonal).
     """
+    k, m = damper.matrices()
+    reach = np.diag(np.asarray(k, dtype=float)) / np.diag(np.asarray(m, dtype=float))
+    if reach.size and float(np.max(reach)) >= (2 * math.pi * LOWEST_DAMPER_FREQUENCY_HZ) ** 2:
+        return None
     natural = blocked_natural_frequencies(damper)
     if not natural or max(natural) >= LOWEST_DAMPER_FREQUENCY_HZ:
         return None
