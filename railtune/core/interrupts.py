@@ -34,9 +34,8 @@ from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
 
-__all__ = ["SIGNALS", "Noticed", "Terminated", "held", "noticed", "pending", "raise_if_pending",
-           "shielded",
-           "sigterm_interrupts"]
+__all__ = ["SIGNALS", "Noticed", "Terminated", "held", "noticed", "raise_if_pending",
+           "shielded", "sigterm_interrupts"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 """The signals that stop a run: Ctrl-C and ``kill``'s default."""
@@ -92,19 +91,14 @@ _ACTIVE: list[Noticed] = []
 """The records of the :func:`noticed` blocks open now, innermost last."""
 
 
-def pending() -> bool:
-    """Return True if a signal has arrived in an open :func:`noticed` block.
-
-    Code that a solver calls back (the receptance callbacks of the NLP) checks it and
-    raises at once: some CasADi releases take an exception in a callback for a failed
-    evaluation and let IPOPT try a shorter step, so without the check IPOPT would go on
-    evaluating, on every later call, until its run ends.
-    """
-    return any(_ACTIVE)
-
-
 def raise_if_pending() -> None:
-    """Raise KeyboardInterrupt if :func:`pending` (the interrupt is raised once more)."""
+    """Raise KeyboardInterrupt if a signal has arrived in an open :func:`noticed` block.
+
+    Code that a solver calls back (the receptance callbacks of the NLP) calls it first:
+    some CasADi releases take an exception in a callback for a failed evaluation and let
+    IPOPT try a shorter step, so without the check IPOPT would go on evaluating until
+    its run ends.  The block's end raises the interrupt the signal stands for.
+    """
     if any(_ACTIVE):
         raise KeyboardInterrupt
 
