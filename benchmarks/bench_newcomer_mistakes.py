@@ -83,6 +83,8 @@ class Mistake:
     run with ``{file}`` and ``{tmp}`` filled in.  ``outputs`` are files (under
     ``{tmp}``) that a refused or interrupted command must not leave; ``kept`` files it
     must.  ``said`` is the pattern of standard output that counts as saying it.
+    ``beside(folder, text)`` writes what the mistake needs beside the problem file
+    (whose text it is given): an edited measurement, a folder of problems.
     """
 
     name: str
@@ -98,6 +100,7 @@ class Mistake:
     kept: tuple[str, ...] = ()
     interrupt: tuple[int, float] | None = None  # (signal, seconds after start)
     memory_gb: float | None = None  # resident memory at which it is killed, as out of memory
+    beside: Callable[[Path, str], None] | None = None  # writes files beside the problem
     quick: bool = False
 
 
@@ -149,6 +152,26 @@ def rename_section(old: str, new: str) -> Edit:
     def edit(data: dict) -> None:
         data[new] = data.pop(old)
     return edit
+
+
+def measured(edit: Callable[[list[str]], list[str]]) -> Callable[[Path, str], None]:
+    """Return a ``beside`` rewriting the copied measurement ``site-a-tdr.csv``'s lines."""
+    def write(folder: Path, text: str) -> None:
+        csv = folder / "site-a-tdr.csv"
+        csv.write_text("\n".join(edit(csv.read_text().splitlines())) + "\n")
+    return write
+
+
+def suite(counts: tuple[int, ...]) -> Callable[[Path, str], None]:
+    """Return a ``beside`` writing ``suite/run<i>.toml``: the problem on each line count."""
+    def write(folder: Path, text: str) -> None:
+        (folder / "suite").mkdir()
+        for i, count in enumerate(counts):
+            data = tomllib.loads(text)
+            data["name"] = f"run{i}"
+            data["frequencies"]["count"] = count
+            (folder / "suite" / f"run{i}.toml").write_text(tomli_w.dumps(data))
+    return write
 
 
 COARSE = put("frequencies.count", 120)  # the analysis and tuning files, fast
@@ -308,14 +331,16 @@ MISTAKES: tuple[Mistake, ...] = (
     # -- calibration ----------------------------------------------------------------------
     Mistake("calibrate-one-band", "one measured band for four support parameters",
             base=SITE, argv=("calibrate", "{file}", "--out", "{tmp}/fit.toml"),
-            outputs=("fit.toml",)),
+            outputs=("fit.toml",),
+            beside=measured(lambda lines: ["band_hz,decay_rate_db_per_m", "1000,1.5"])),
     Mistake("calibrate-missing-csv", "the measurement file is not there", base=SITE,
             edit=put("measurement.decay_rate", "nothere.csv"), argv=("calibrate", "{file}")),
     Mistake("calibrate-bad-header", "the CSV's header misspelt", base=SITE,
-            argv=("calibrate", "{file}")),
+            argv=("calibrate", "{file}"), beside=measured(lambda lines: ["band,tdr", *lines[1:]])),
     Mistake("measured-outside-bands", "decay-rate --measured with an 80 Hz row", base=SITE,
             argv=("decay-rate", "{file}", "--measured", "{tmp}/site-a-tdr.csv"),
-            right=("said", "warned"), said=r"80 Hz"),
+            right=("said", "warned"), said=r"80 Hz",
+            beside=measured(lambda lines: [lines[0], "80,9.1", *lines[1:]])),
     Mistake("solve-before-calibrate", "solve on a file still to be calibrated", base=SITE,
             argv=("solve", "{file}")),
     Mistake("calibrate-tuning-file", "calibrate on a tuning file", base=BAND_LEVEL,
@@ -343,7 +368,8 @@ MISTAKES: tuple[Mistake, ...] = (
     Mistake("sigterm-batch", "SIGTERM to a batch of three noise solves", base=NOISE_TUNING,
             argv=("batch", "{tmp}/suite", "--out", "{tmp}/runs", "--workers", "2"),
             right=("interrupted",), kept=("runs/summary.csv",),
-            interrupt=(signal.SIGTERM, 8.0)),
+            interrupt=(signal.SIGTERM, 8.0),
+            beside=suite((3000, 12000, 16000))),  # the first ends before the signal
     # -- memory ---------------------------------------------------------------------------
     Mistake("noise-solve-huge-grid", "a noise solve on 1 000 000 lines (more than the "
             "machine holds)", base=NOISE_TUNING, edit=put("frequencies.count", 1_000_000),
@@ -435,22 +461,8 @@ def _prepare(mistake: Mistake, tmp: Path) -> Path | None:
         text = mistake.text(text)
     path = tmp / source.name
     path.write_text(text)
-    if mistake.name == "calibrate-one-band":
-        (tmp / "site-a-tdr.csv").write_text("band_hz,decay_rate_db_per_m\n1000,1.5\n")
-    if mistake.name == "calibrate-bad-header":
-        csv = (tmp / "site-a-tdr.csv").read_text().splitlines()
-        (tmp / "site-a-tdr.csv").write_text("\n".join(["band,tdr", *csv[1:]]) + "\n")
-    if mistake.name == "measured-outside-bands":
-        csv = (tmp / "site-a-tdr.csv").read_text().splitlines()
-        (tmp / "site-a-tdr.csv").write_text("\n".join([csv[0], "80,9.1", *csv[1:]]) + "\n")
-    if mistake.name == "sigterm-batch":
-        suite = tmp / "suite"
-        suite.mkdir()
-        for i, count in enumerate((3000, 12000, 16000)):  # the first ends before the signal
-            data = tomllib.loads(text)
-            data["name"] = f"run{i}"
-            data["frequencies"]["count"] = count
-            (suite / f"run{i}.toml").write_text(tomli_w.dumps(data))
+    if mistake.beside is not None:
+        mistake.beside(tmp, text)
     return path
 
 
