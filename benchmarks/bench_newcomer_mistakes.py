@@ -469,16 +469,14 @@ def _prepare(mistake: Mistake, tmp: Path) -> Path | None:
 def _classify(mistake: Mistake, tmp: Path, status: int, out: str, err: str) -> str:
     """Return the outcome class of a finished command (see the module docstring)."""
     lines = [line for line in err.splitlines() if line.strip()]
-    errors = [line for line in lines if line.startswith("railtune: error:")
-              or re.match(r"railtune(\.py)? [a-z-]+: error:|railtune: error:|usage:", line)]
+    errors = [line for line in lines  # ours, or argparse's (usage, then "railtune X: error:")
+              if re.match(r"railtune(\.py)?( [a-z-]+)?: error:|usage:", line)]
     if "[ended before the signal was sent]" in err:
         return "missed"  # the mistake was not made: a bigger case is needed
     if "[killed after the time limit]" in err or "[left running:" in err:
         return "wrong"  # hung, or left its workers behind
-    if "Traceback" in err or status < 0:
+    if "Traceback" in err or status < 0 or "[killed above" in err:
         return "traceback"  # a traceback, or killed by a signal (out of memory, say)
-    if "[killed above" in err:
-        return "traceback"
     left = [name for name in mistake.outputs if (tmp / name).exists()]
     missing = [name for name in mistake.kept if not (tmp / name).exists()]
     if mistake.interrupt is not None:
