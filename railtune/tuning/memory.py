@@ -44,19 +44,23 @@ def peak_bytes(lines: int, points: int) -> float:
     return lines * (LINE_BYTES + POINT_BYTES * points)
 
 
+def _objective_samples(spec: TuningSpec) -> list[tuple[int, int]]:
+    """Return (lines, response points) of each objective the criterion reads, per scenario."""
+    return [(leaf.lines(scenario.case.frequency).size, leaf.response_points(scenario.case).size)
+            for scenario in spec.scenarios for leaf in spec.objective.leaves]
+
+
+def _estimate(samples: list[tuple[int, int]]) -> float:
+    return BASE_BYTES + sum(peak_bytes(lines, points) for lines, points in samples)
+
+
 def estimate_solve_bytes(spec: TuningSpec) -> float:
     """Return the estimated peak memory of solving ``spec``, bytes (see the module docstring).
 
     Per scenario and per objective the criterion reads (the terms of a weighted sum each
     count), its lines on the scenario's grid and its response points.
     """
-    total = BASE_BYTES
-    for scenario in spec.scenarios:
-        case = scenario.case
-        for leaf in spec.objective.leaves:
-            total += peak_bytes(leaf.lines(case.frequency).size,
-                                leaf.response_points(case).size)
-    return total
+    return _estimate(_objective_samples(spec))
 
 
 def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "") -> float:
@@ -81,9 +85,9 @@ def check_memory(spec: TuningSpec, limit: float | None = None, source: str = "")
         to do), or if ``limit`` is not a plausible memory size
         (:func:`railtune.optim.memory.check_peak`).
     """
-    estimate = estimate_solve_bytes(spec)
-    lines = sum(leaf.lines(s.case.frequency).size for s in spec.scenarios
-                for leaf in spec.objective.leaves)
+    samples = _objective_samples(spec)  # the lines are found once, for both
+    estimate = _estimate(samples)
+    lines = sum(n for n, _ in samples)
     check_peak(estimate, f"the solve ({lines} objective lines in all over "
                          f"{len(spec.scenarios)} scenario(s))", limit,
                spec.solver.memory_limit, source,
